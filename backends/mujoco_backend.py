@@ -1,0 +1,289 @@
+"""MuJoCo backend, built with dm_control's MJCF library from a robot description.
+
+The model is assembled with ``dm_control.mjcf`` and run through
+``dm_control.mujoco.Physics``; every model element is looked up by name once, at
+construction. The step itself calls ``mujoco.mj_step2`` / ``mj_step`` / ``mj_step1``
+on the raw model and data (the same sequence as dm_control's ``Physics.step``, without
+its per-call warning checks, which cost more than the physics of a small biped), so
+that positions, velocities, contacts and body poses read after a step all belong to
+the current state.
+
+Simulator settings (not robot figures): implicit-in-velocity integration
+(``implicitfast``), MuJoCo's default soft contacts and joint limits, condim 3.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import ClassVar
+
+import numpy as np
+
+if not os.environ.get("DISPLAY"):
+    # dm_control probes for an OpenGL context at import; bipedbench never renders.
+    os.environ.setdefault("MUJOCO_GL", "disable")
+
+import mujoco
+from dm_control import mjcf
+
+from bipedbench.geometry import quat_to_rpy
+from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
+from bipedbench.robots.description import (
+    Box,
+    Capsule,
+    Cylinder,
+    Geom,
+    PDActuator,
+    RobotDescription,
+    Sphere,
+    TorqueActuator,
+)
+
+FLOOR = "floor"
+_STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+# MuJoCo resets its data when these fire, so a blown-up step can look finite afterwards.
+_DIVERGENCE_WARNINGS = [
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
+    int(mujoco.mjtWarning.mjWARN_BADQPOS),
+    int(mujoco.mjtWarning.mjWARN_BADQVEL),
+]
+
+
+def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
+    """The MJCF model of ``robot`` on a flat floor."""
+    root = mjcf.RootElement(model=robot.name)
+    root.compiler.angle = "radian"
+    root.compiler.inertiafromgeom = "false"
+    root.option.timestep = robot.physics_dt
+    root.option.integrator = "implicitfast"
+    # MuJoCo combines the friction of two geoms by their maximum: give both the value.
+    friction = [robot.friction, 0.005, 0.0001]
+    root.worldbody.add(
+        "geom",
+        name=FLOOR,
+        type="plane",
+        size=[0, 0, 1],
+        friction=friction,
+        condim=3,
+        contype=0,
+        conaffinity=1,
+    )
+    robot_affinity = 1 if robot.self_collision else 0
+    elements: dict[str, mjcf.Element] = {}
+    for body in robot.bodies:
+        parent = root.worldbody if body.parent is None else elements[body.parent]
+        el = parent.add("body", name=body.name, pos=body.pos, quat=body.quat)
+        elements[body.name] = el
+        if body.parent is None:
+            x, z, pitch = robot.planar_joint_names
+            el.add("joint", name=x, type="slide", axis=[1, 0, 0], limited=False)
+            el.add("joint", name=z, type="slide", axis=[0, 0, 1], limited=False)
+            el.add("joint", name=pitch, type="hinge", axis=[0, 1, 0], limited=False)
+        elif body.joint is not None:
+            j = body.joint
+            el.add(
+                "joint",
+                name=j.name,
+                type="hinge",
+                axis=j.axis,
+                range=j.range,
+                limited=True,
+                damping=j.damping,
+                armature=j.armature,
+            )
+        inertial = body.inertial
+        el.add("inertial", pos=inertial.com, mass=inertial.mass, fullinertia=inertial.inertia)
+        for i, geom in enumerate(body.geoms):
+            el.add(
+                "geom",
+                name=f"{body.name}_geom{i}",
+                friction=friction,
+                condim=3,
+                contype=1,
+                conaffinity=robot_affinity,
+                **_geom_attributes(geom),
+            )
+    if robot.self_collision:
+        for body in robot.bodies:
+            for ancestor in robot.ancestors(body.name):
+                root.contact.add("exclude", body1=elements[ancestor], body2=elements[body.name])
+    for act in robot.actuators:
+        if isinstance(act, TorqueActuator):
+            root.actuator.add(
+                "motor",
+                name=f"{act.joint}_motor",
+                joint=act.joint,
+                gear=[act.max_torque],
+                ctrlrange=[-1.0, 1.0],
+                ctrllimited=True,
+            )
+        elif isinstance(act, PDActuator):
+            lo, hi = robot.joint(act.joint).range
+            root.actuator.add(
+                "position",
+                name=f"{act.joint}_pd",
+                joint=act.joint,
+                kp=act.kp,
+                kv=act.kd,
+                ctrlrange=[lo, hi],
+                ctrllimited=True,
+                forcerange=[-act.effort, act.effort],
+                forcelimited=True,
+            )
+        else:  # pragma: no cover - the description's types are closed
+            raise TypeError(f"unsupported actuator {act!r}")
+    return root
+
+
+def _geom_attributes(geom: Geom) -> dict:
+    if isinstance(geom, Capsule):
+        return {"type": "capsule", "size": [geom.radius], "fromto": [*geom.start, *geom.end]}
+    if isinstance(geom, Box):
+        return {"type": "box", "size": geom.half_size, "pos": geom.pos, "quat": geom.quat}
+    if isinstance(geom, Sphere):
+        return {"type": "sphere", "size": [geom.radius], "pos": geom.pos}
+    if isinstance(geom, Cylinder):
+        return {
+            "type": "cylinder",
+            "size": [geom.radius, geom.length / 2],
+            "pos": geom.pos,
+            "quat": geom.quat,
+        }
+    raise TypeError(f"unsupported geom {geom!r}")
+
+
+class MujocoBackend:
+    """A robot description simulated by MuJoCo (through dm_control)."""
+
+    name: ClassVar[str] = "mujoco"
+
+    def __init__(self, robot: RobotDescription) -> None:
+        self.robot = robot
+        self.physics = mjcf.Physics.from_mjcf_model(build_mjcf(robot))
+        self._model = self.physics.model.ptr
+        self._data = self.physics.data.ptr
+        m = self.physics.model
+        self._torso = m.name2id(robot.root.name, "body")
+        joints = [m.name2id(j, "joint") for j in robot.sagittal_joints]
+        self._qpos_idx = np.array([self._model.jnt_qposadr[j] for j in joints])
+        self._qvel_idx = np.array([self._model.jnt_dofadr[j] for j in joints])
+        self._actuators = np.array(
+            [
+                m.name2id(
+                    f"{a.joint}_{'motor' if isinstance(a, TorqueActuator) else 'pd'}", "actuator"
+                )
+                for a in robot.actuators
+            ]
+        )
+        self._is_pd = isinstance(robot.actuators[0], PDActuator)
+        if self._is_pd:
+            ranges = robot.joint_ranges()
+            self._target_mid = ranges.mean(axis=1)
+            self._target_half = (ranges[:, 1] - ranges[:, 0]) / 2
+        # geom id → 0 (right foot), 1 (left foot), -1 (elsewhere); floor id.
+        self._floor = m.name2id(FLOOR, "geom")
+        feet = [m.name2id(f, "body") for f in robot.feet]
+        body_of_geom = np.asarray(self._model.geom_bodyid)
+        self._foot_of_geom = [feet.index(b) if b in feet else -1 for b in body_of_geom.tolist()]
+        self._body_ids = {b.name: m.name2id(b.name, "body") for b in robot.bodies}
+        self._velocity = np.zeros(6)
+        self._diverged = False
+        self._state_buffer_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
+
+    # --- stepping ----------------------------------------------------------------
+
+    def reset(self, joint_pos: np.ndarray) -> BipedState:
+        mujoco.mj_resetData(self._model, self._data)
+        self._diverged = False
+        self._data.qpos[self._qpos_idx] = joint_pos
+        mujoco.mj_forward(self._model, self._data)
+        return self.state()
+
+    def step(self, action: np.ndarray) -> BipedState:
+        if self._is_pd:
+            self._data.ctrl[self._actuators] = self._target_mid + action * self._target_half
+        else:
+            self._data.ctrl[self._actuators] = action
+        warnings = self._data.warning.number
+        before = int(warnings[_DIVERGENCE_WARNINGS].sum())
+        # dm_control's Physics.step sequence: finish the step prepared by the last
+        # mj_step1, take the remaining substeps, then bring derived fields up to date.
+        mujoco.mj_step2(self._model, self._data)
+        if self.robot.substeps > 1:
+            mujoco.mj_step(self._model, self._data, self.robot.substeps - 1)
+        mujoco.mj_step1(self._model, self._data)
+        self._diverged = self._diverged or int(warnings[_DIVERGENCE_WARNINGS].sum()) > before
+        return self.state()
+
+    # --- reading -----------------------------------------------------------------
+
+    def state(self) -> BipedState:
+        d = self._data
+        mujoco.mj_objectVelocity(
+            self._model, d, mujoco.mjtObj.mjOBJ_XBODY, self._torso, self._velocity, 0
+        )
+        return BipedState(
+            time=float(d.time),
+            torso_pos=d.xpos[self._torso].copy(),
+            torso_rpy=quat_to_rpy(*d.xquat[self._torso]),
+            torso_lin_vel=self._velocity[3:].copy(),
+            joint_pos=d.qpos[self._qpos_idx],
+            joint_vel=d.qvel[self._qvel_idx],
+            joint_torque=d.actuator_force[self._actuators],
+            diverged=self._diverged,
+            **self._contacts(),
+        )
+
+    def _contacts(self) -> dict[str, np.ndarray]:
+        floor = np.zeros(2, dtype=bool)
+        other = np.zeros(2, dtype=bool)
+        ncon = self._data.ncon
+        if ncon:
+            # A handful of contacts: a Python loop beats numpy's per-call overhead here.
+            foot_of = self._foot_of_geom
+            for g1, g2 in self._data.contact.geom[:ncon].tolist():
+                for foot, geom in ((foot_of[g1], g2), (foot_of[g2], g1)):
+                    if foot >= 0:
+                        if geom == self._floor:
+                            floor[foot] = True
+                        elif foot_of[geom] != foot:
+                            other[foot] = True
+        return {"foot_contact": floor, "foot_other_contact": other}
+
+    def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        d = self._data
+        return {n: (d.xpos[i].copy(), d.xquat[i].copy()) for n, i in self._body_ids.items()}
+
+    def model_figures(self) -> ModelFigures:
+        data = mujoco.MjData(self._model)
+        mujoco.mj_forward(self._model, data)
+        m = self.physics.model
+        bodies = {
+            n: BodyFigures(mass=float(self._model.body_mass[i]), com=data.xipos[i].copy())
+            for n, i in self._body_ids.items()
+        }
+        joint_names = [b.joint.name for b in self.robot.bodies if b.joint is not None]
+        ranges, anchors = {}, {}
+        for name in joint_names:
+            j = m.name2id(name, "joint")
+            ranges[name] = (float(self._model.jnt_range[j, 0]), float(self._model.jnt_range[j, 1]))
+            anchors[name] = data.xanchor[j].copy()
+        return ModelFigures(bodies=bodies, joint_ranges=ranges, joint_anchors=anchors)
+
+    # --- snapshots ---------------------------------------------------------------
+
+    def snapshot(self) -> Snapshot:
+        buf = np.empty(self._state_buffer_size)
+        mujoco.mj_getState(self._model, self._data, buf, _STATE_SPEC)
+        return Snapshot(backend=self.name, data=buf)
+
+    def restore(self, snapshot: Snapshot) -> None:
+        if snapshot.backend != self.name:
+            raise ValueError(f"cannot restore a {snapshot.backend} snapshot into {self.name}")
+        mujoco.mj_setState(self._model, self._data, snapshot.data, _STATE_SPEC)
+        self._diverged = False
+        # Recompute the derived fields exactly as the last step left them.
+        mujoco.mj_step1(self._model, self._data)
+
+    def close(self) -> None:
+        self.physics.free()

@@ -1,0 +1,351 @@
+"""PyBullet backend: a URDF generated from the robot description.
+
+The root is connected to a fixed world link by a prismatic x, a prismatic z and a
+continuous y joint (massless intermediate links), so the planar constraint is exact, as
+in MuJoCo. Inertials come from the description (``URDF_USE_INERTIA_FROM_FILE``), never
+from PyBullet's own estimate from collision shapes. Every element is looked up by name.
+
+Simulator settings (not robot figures), chosen to match Roboschool's ``Walker2DBulletEnv``
+where it set them: 5 solver iterations per physics step, no link damping (PyBullet's
+default 0.04 is switched off), joint damping from the description, the default velocity
+motors disabled. PyBullet multiplies the friction of the two bodies in contact, so the
+floor gets 1.0 and the robot the description's friction. Joint armature is not modelled
+by PyBullet.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import weakref
+from pathlib import Path
+from typing import ClassVar
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+import pybullet
+from pybullet_utils.bullet_client import BulletClient
+
+from bipedbench.geometry import quat_to_rpy
+from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
+from bipedbench.robots.description import (
+    Box,
+    Capsule,
+    Cylinder,
+    Geom,
+    PDActuator,
+    RobotDescription,
+    Sphere,
+    quat_from_z_to,
+)
+
+SOLVER_ITERATIONS = 5
+GRAVITY = -9.81
+_WORLD = "world"
+
+
+def build_urdf(robot: RobotDescription) -> str:
+    """The URDF text of ``robot``, rooted at a fixed world link through planar joints."""
+    x_name, z_name, pitch_name = robot.planar_joint_names
+    lines = [f'<robot name="{robot.name}">', f'  <link name="{_WORLD}"/>']
+    # Massless links between the planar joints; the subtree below carries the mass.
+    for link in (f"{x_name}_link", f"{z_name}_link"):
+        lines.append(
+            f'  <link name="{link}"><inertial><mass value="0"/>'
+            '<inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        )
+    unlimited = '<limit lower="1" upper="-1" effort="0" velocity="1000"/>'  # lower > upper: free
+    lines += [
+        f'  <joint name="{x_name}" type="prismatic"><parent link="{_WORLD}"/>'
+        f'<child link="{x_name}_link"/><axis xyz="1 0 0"/>{unlimited}</joint>',
+        f'  <joint name="{z_name}" type="prismatic"><parent link="{x_name}_link"/>'
+        f'<child link="{z_name}_link"/><axis xyz="0 0 1"/>{unlimited}</joint>',
+    ]
+    for body in robot.bodies:
+        lines.append(_link_xml(body.name, body.inertial, body.geoms))
+        if body.parent is None:
+            parent, jtype, name, axis, limit, damping = (
+                f"{z_name}_link",
+                "continuous",
+                pitch_name,
+                (0.0, 1.0, 0.0),
+                "",
+                0.0,
+            )
+        elif body.joint is None:
+            parent, jtype, name, axis, limit, damping = (
+                body.parent,
+                "fixed",
+                f"{body.name}_fixed",
+                None,
+                "",
+                0.0,
+            )
+        else:
+            j = body.joint
+            effort = _max_effort(robot, j.name)
+            parent, jtype, name, axis, damping = body.parent, "revolute", j.name, j.axis, j.damping
+            limit = (
+                f'<limit lower="{j.range[0]!r}" upper="{j.range[1]!r}" '
+                f'effort="{effort!r}" velocity="1000"/>'
+            )
+        rpy = " ".join(repr(float(v)) for v in quat_to_rpy(*body.quat))
+        xyz = " ".join(repr(float(v)) for v in body.pos)
+        axis_xml = "" if axis is None else f'<axis xyz="{axis[0]!r} {axis[1]!r} {axis[2]!r}"/>'
+        lines.append(
+            f'  <joint name={quoteattr(name)} type="{jtype}"><parent link={quoteattr(parent)}/>'
+            f'<child link={quoteattr(body.name)}/><origin xyz="{xyz}" rpy="{rpy}"/>'
+            f'{axis_xml}{limit}<dynamics damping="{damping!r}" friction="0"/></joint>'
+        )
+    lines.append("</robot>")
+    return "\n".join(lines)
+
+
+def _max_effort(robot: RobotDescription, joint: str) -> float:
+    for act in robot.actuators:
+        if act.joint == joint:
+            return act.effort if isinstance(act, PDActuator) else act.max_torque
+    return 0.0
+
+
+def _link_xml(name: str, inertial, geoms: tuple[Geom, ...]) -> str:
+    ixx, iyy, izz, ixy, ixz, iyz = inertial.inertia
+    com = " ".join(repr(float(v)) for v in inertial.com)
+    parts = [
+        f'  <link name={quoteattr(name)}><inertial><origin xyz="{com}" rpy="0 0 0"/>'
+        f'<mass value="{inertial.mass!r}"/><inertia ixx="{ixx!r}" iyy="{iyy!r}" izz="{izz!r}" '
+        f'ixy="{ixy!r}" ixz="{ixz!r}" iyz="{iyz!r}"/></inertial>'
+    ]
+    for geom in geoms:
+        xyz, quat, shape = _geom_xml(geom)
+        rpy = " ".join(repr(float(v)) for v in quat_to_rpy(*quat))
+        parts.append(
+            f'<collision><origin xyz="{" ".join(repr(float(v)) for v in xyz)}" rpy="{rpy}"/>'
+            f"<geometry>{shape}</geometry></collision>"
+        )
+    parts.append("</link>")
+    return "".join(parts)
+
+
+def _geom_xml(geom: Geom) -> tuple[np.ndarray, tuple[float, ...], str]:
+    """(origin position, origin quaternion, URDF geometry element)."""
+    if isinstance(geom, Capsule):
+        p0, p1 = np.asarray(geom.start, float), np.asarray(geom.end, float)
+        length = float(np.linalg.norm(p1 - p0))
+        quat = quat_from_z_to(p1 - p0) if length > 0 else (1.0, 0.0, 0.0, 0.0)
+        return (p0 + p1) / 2, quat, f'<capsule radius="{geom.radius!r}" length="{length!r}"/>'
+    if isinstance(geom, Box):
+        size = " ".join(repr(2 * float(v)) for v in geom.half_size)
+        return np.asarray(geom.pos), geom.quat, f'<box size="{size}"/>'
+    if isinstance(geom, Sphere):
+        return np.asarray(geom.pos), (1.0, 0.0, 0.0, 0.0), f'<sphere radius="{geom.radius!r}"/>'
+    if isinstance(geom, Cylinder):
+        shape = f'<cylinder radius="{geom.radius!r}" length="{geom.length!r}"/>'
+        return np.asarray(geom.pos), geom.quat, shape
+    raise TypeError(f"unsupported geom {geom!r}")
+
+
+class PyBulletBackend:
+    """A robot description simulated by PyBullet (its own DIRECT connection)."""
+
+    name: ClassVar[str] = "pybullet"
+
+    def __init__(self, robot: RobotDescription) -> None:
+        self.robot = robot
+        self._p = p = BulletClient(connection_mode=pybullet.DIRECT)
+        p.setGravity(0, 0, GRAVITY)
+        p.setPhysicsEngineParameter(
+            fixedTimeStep=robot.physics_dt,
+            numSolverIterations=SOLVER_ITERATIONS,
+            numSubSteps=0,
+            deterministicOverlappingPairs=1,
+        )
+        plane = p.createCollisionShape(pybullet.GEOM_PLANE)
+        self._floor = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=plane)
+        p.changeDynamics(self._floor, -1, lateralFriction=1.0, restitution=0.0)
+
+        flags = pybullet.URDF_USE_INERTIA_FROM_FILE
+        if robot.self_collision:
+            flags |= (
+                pybullet.URDF_USE_SELF_COLLISION
+                | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
+            )
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / f"{robot.name}.urdf"
+            path.write_text(build_urdf(robot))
+            self._body = p.loadURDF(str(path), useFixedBase=True, flags=flags)
+
+        joint_index: dict[str, int] = {}
+        self._link_index: dict[str, int] = {}
+        for i in range(p.getNumJoints(self._body)):
+            info = p.getJointInfo(self._body, i)
+            joint_index[info[1].decode()] = i
+            self._link_index[info[12].decode()] = i
+        self._movable = [i for n, i in joint_index.items() if not n.endswith("_fixed")]
+        # Disable PyBullet's default velocity motors, so joints move freely under torque.
+        p.setJointMotorControlArray(
+            self._body, self._movable, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(self._movable)
+        )
+        for link in self._link_index.values():
+            p.changeDynamics(
+                self._body,
+                link,
+                lateralFriction=robot.friction,
+                restitution=0.0,
+                linearDamping=0.0,
+                angularDamping=0.0,
+            )
+        self._joints = [joint_index[j] for j in robot.sagittal_joints]
+        self._torso = self._link_index[robot.root.name]
+        self._feet = [self._link_index[f] for f in robot.feet]
+        self._planar = [joint_index[n] for n in robot.planar_joint_names]
+
+        self._is_pd = isinstance(robot.actuators[0], PDActuator)
+        if self._is_pd:
+            ranges = robot.joint_ranges()
+            self._target_mid = ranges.mean(axis=1)
+            self._target_half = (ranges[:, 1] - ranges[:, 0]) / 2
+            self._kp = np.array([a.kp for a in robot.actuators])
+            self._kd = np.array([a.kd for a in robot.actuators])
+            self._effort = np.array([a.effort for a in robot.actuators])
+        else:
+            self._max_torque = np.array([a.max_torque for a in robot.actuators])
+        self._torque = np.zeros(6)
+        self._steps = 0
+        self._initial_state = p.saveState()
+
+    # --- stepping ----------------------------------------------------------------
+
+    def reset(self, joint_pos: np.ndarray) -> BipedState:
+        p = self._p
+        # Restoring the saved initial state also clears contact caches: history-free.
+        p.restoreState(self._initial_state)
+        for j, q in zip(self._joints, joint_pos, strict=True):
+            p.resetJointState(self._body, j, float(q), 0.0)
+        self._torque = np.zeros(6)
+        self._steps = 0
+        p.performCollisionDetection()
+        return self.state()
+
+    def step(self, action: np.ndarray) -> BipedState:
+        p = self._p
+        if self._is_pd:
+            target = self._target_mid + action * self._target_half
+            for _ in range(self.robot.substeps):
+                q, qd = self._joint_pos_vel()
+                self._torque = np.clip(
+                    self._kp * (target - q) - self._kd * qd, -self._effort, self._effort
+                )
+                p.setJointMotorControlArray(
+                    self._body, self._joints, pybullet.TORQUE_CONTROL, forces=self._torque
+                )
+                p.stepSimulation()
+        else:
+            self._torque = action * self._max_torque
+            for _ in range(self.robot.substeps):
+                # Torques are cleared by each stepSimulation: set them every substep.
+                p.setJointMotorControlArray(
+                    self._body, self._joints, pybullet.TORQUE_CONTROL, forces=self._torque
+                )
+                p.stepSimulation()
+        self._steps += 1
+        # Contacts of the current configuration (stepSimulation reports those found
+        # before its integration).
+        p.performCollisionDetection()
+        return self.state()
+
+    # --- reading -----------------------------------------------------------------
+
+    def _joint_pos_vel(self) -> tuple[np.ndarray, np.ndarray]:
+        states = self._p.getJointStates(self._body, self._joints)
+        return np.array([s[0] for s in states]), np.array([s[1] for s in states])
+
+    def state(self) -> BipedState:
+        p = self._p
+        q, qd = self._joint_pos_vel()
+        link = p.getLinkState(
+            self._body, self._torso, computeLinkVelocity=1, computeForwardKinematics=1
+        )
+        com, frame_pos, frame_quat = np.array(link[0]), np.array(link[4]), link[5]
+        # PyBullet gives the velocity of the link's centre of mass; move it to the frame.
+        lin_vel = np.array(link[6]) + np.cross(np.array(link[7]), frame_pos - com)
+        foot_contact = np.zeros(2, dtype=bool)
+        for c in p.getContactPoints(bodyA=self._body, bodyB=self._floor):
+            if c[3] in self._feet:
+                foot_contact[self._feet.index(c[3])] = True
+        other = np.zeros(2, dtype=bool)
+        if self.robot.self_collision:
+            for c in p.getContactPoints(bodyA=self._body, bodyB=self._body):
+                for link_a, link_b in ((c[3], c[4]), (c[4], c[3])):
+                    if link_a in self._feet and link_b != link_a:
+                        other[self._feet.index(link_a)] = True
+        x, y, z, w = frame_quat
+        return BipedState(
+            time=self._steps * self.robot.control_dt,
+            torso_pos=frame_pos,
+            torso_rpy=quat_to_rpy(w, x, y, z),
+            torso_lin_vel=lin_vel,
+            joint_pos=q,
+            joint_vel=qd,
+            joint_torque=np.array(self._torque, dtype=float),
+            foot_contact=foot_contact,
+            foot_other_contact=other,
+        )
+
+    def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        out = {}
+        for body in self.robot.bodies:
+            s = self._p.getLinkState(
+                self._body, self._link_index[body.name], computeForwardKinematics=1
+            )
+            x, y, z, w = s[5]
+            out[body.name] = (np.array(s[4]), np.array([w, x, y, z]))
+        return out
+
+    def model_figures(self) -> ModelFigures:
+        p = self._p
+        saved = p.saveState()
+        for j in self._movable:
+            p.resetJointState(self._body, j, 0.0, 0.0)
+        bodies = {}
+        anchors = {}
+        ranges = {}
+        for body in self.robot.bodies:
+            link = self._link_index[body.name]
+            mass = p.getDynamicsInfo(self._body, link)[0]
+            state = p.getLinkState(self._body, link, computeForwardKinematics=1)
+            bodies[body.name] = BodyFigures(mass=float(mass), com=np.array(state[0]))
+            if body.joint is not None:
+                info = p.getJointInfo(self._body, link)
+                ranges[body.joint.name] = (float(info[8]), float(info[9]))
+                # The joint sits at the origin of its child link's frame.
+                anchors[body.joint.name] = np.array(state[4])
+        p.restoreState(saved)
+        p.removeState(saved)
+        return ModelFigures(bodies=bodies, joint_ranges=ranges, joint_anchors=anchors)
+
+    # --- snapshots ---------------------------------------------------------------
+
+    def snapshot(self) -> Snapshot:
+        state_id = self._p.saveState()
+        snap = Snapshot(backend=self.name, data=(state_id, self._steps, self._torque.copy()))
+        weakref.finalize(snap, _remove_state, weakref.ref(self), state_id)
+        return snap
+
+    def restore(self, snapshot: Snapshot) -> None:
+        if snapshot.backend != self.name:
+            raise ValueError(f"cannot restore a {snapshot.backend} snapshot into {self.name}")
+        state_id, steps, torque = snapshot.data
+        self._p.restoreState(state_id)
+        self._steps = steps
+        self._torque = torque.copy()
+
+    def close(self) -> None:
+        if self._p is not None:
+            self._p.disconnect()
+            self._p = None
+
+
+def _remove_state(backend_ref: weakref.ref, state_id: int) -> None:
+    backend = backend_ref()
+    if backend is not None and backend._p is not None:
+        backend._p.removeState(state_id)

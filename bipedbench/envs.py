@@ -1,0 +1,226 @@
+"""Gymnasium environments: one env class for every robot × backend.
+
+Ids: ``bipedbench/<Robot>-<backend>-v0`` (e.g. ``bipedbench/Walker2d-mujoco-v0``),
+registered on ``import bipedbench``. An id never changes behaviour in place: any change
+of observation, reward, dynamics or termination gets a new version.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+
+from bipedbench.backends import BACKENDS, make_backend
+from bipedbench.interface import BipedState, Snapshot
+from bipedbench.rewards.default import DEFAULT_TERMS
+from bipedbench.robots.registry import ROBOTS
+from bipedbench.task import ACTION_DIM, OBS_CLIP, OBS_DIM, WalkTask
+
+VERSION = "v0"
+_REWARD_KEYS = tuple(f"reward_{t}" for t in DEFAULT_TERMS)
+
+
+def env_id(robot: str, backend: str) -> str:
+    """The Gymnasium id of ``robot`` on ``backend``; unknown names raise ``ValueError``."""
+    spec = ROBOTS.get(robot)
+    BACKENDS.get(backend)
+    return f"bipedbench/{spec.env_name}-{backend}-{VERSION}"
+
+
+def registered_env_ids() -> list[str]:
+    """Every bipedbench env id, sorted."""
+    return sorted(env_id(r, b) for r in ROBOTS.names() for b in BACKENDS.names())
+
+
+@dataclass(frozen=True)
+class EnvSnapshot:
+    """An exact copy of the env's state: the simulator's and the task's."""
+
+    backend: Snapshot
+    z0: float
+    potential: float
+    last_obs: np.ndarray
+
+
+class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
+    """A planar biped walking forward, on any backend (Roboschool's locomotion task).
+
+    ## Robots
+    - ``walker2d``: Roboschool's Walker2d (``Walker2DBulletEnv-v0``) with the paper's
+      joint ranges (hip −25°…115°, knee 0°…150°, ankle −45°…45°), torque control,
+      control step 0.0165 s = 4 physics steps. See ``bipedbench/robots/walker2d.py``.
+
+    ## Action space
+    ``Box(-1, 1, (6,), float32)`` for the joints ``rh, rk, ra, lh, lk, la`` (right/left
+    hip, knee, ankle). Torque robots apply ``clip(a, -1, 1) · max_torque`` (Walker2d:
+    40, 40, 12 N m). Out-of-range actions are clipped, as in Roboschool; an action of the
+    wrong shape or with NaN/inf raises ``ValueError``.
+
+    ## Observation space
+    ``Box(-5, 5, (22,), float32)``, every entry clipped to ±5:
+
+    | idx | observation |
+    |---|---|
+    | 0 | torso height minus its height at reset (m) |
+    | 1, 2 | sin, cos of the angle to the target (1 km ahead along +x) in the torso's yaw frame |
+    | 3, 4, 5 | 0.3 · torso velocity (forward, lateral, vertical) in the torso's yaw frame |
+    | 6, 7 | torso roll, pitch (rad; pitch > 0 leans forward) |
+    | 8 … 19 | per joint (rh, rk, ra, lh, lk, la): angle normalised to [−1, 1], 0.1 · q̇ |
+    | 20, 21 | right, left foot touches the floor (0/1), at the current step |
+
+    Joint angles use the paper's convention: flexion / dorsiflexion positive.
+
+    ## Rewards
+    The default reward r^d of Roboschool, the sum of (each also in ``info`` as
+    ``reward_<name>``; they add up to the reward):
+    - ``alive``: +1 while torso height > the robot's threshold (Walker2d 0.8 m) and
+      |pitch| < 1 rad, else −1;
+    - ``progress``: change of the potential −(distance to target)/dt, ≈ forward speed;
+    - ``electricity``: −2 · mean|a · 0.1·q̇| − 0.1 · mean a² (a: the clipped action);
+    - ``joints_at_limit``: −0.1 per joint with |normalised angle| > 0.99;
+    - ``feet_collision``: −1 per foot touching something other than the floor (the
+      Walker2d has no self-collision, so it is 0 there, as in pybullet_envs).
+    Training-only rewards (the gait reward) live in ``bipedbench.rewards``, not here.
+
+    ## Starting state
+    Root at the robot's reset height, every joint at its nominal angle (Walker2d: 0) +
+    uniform(−0.1, 0.1) rad, all velocities zero. Resets do not depend on history.
+
+    ## Episode end
+    - terminated: the alive term is negative (fallen), or the simulation became
+      unstable (non-finite state or the simulator's own divergence flag; then
+      ``info["sim_unstable"]`` is True, the observation is the last valid one and the
+      reward is the alive penalty −1);
+    - truncated: after 1000 steps (the ``TimeLimit`` wrapper of ``gymnasium.make``).
+
+    ## Info
+    ``reward_<term>`` for each term of r^d, ``joint_angles`` (6,) rad, ``foot_contacts``
+    (2,) bool (right, left), ``sim_unstable`` (bool), ``x_position`` (m).
+
+    ## Differences between the backends
+    The model figures (masses, inertias, centres of mass, link lengths, joint ranges,
+    actuator gains, friction coefficient) are identical — a test checks them. The
+    dynamics are not: MuJoCo uses soft contacts and soft joint limits (default solver
+    parameters), implicit-in-velocity integration and models joint armature; PyBullet
+    uses hard LCP contacts with 5 solver iterations (Roboschool's setting), hard limits
+    and no armature. Scores from the two backends are therefore not comparable with each
+    other; bipedbench reports the backend with every score.
+
+    ## Version history
+    - v0: first release (paper's joint ranges, current-step contacts, electricity on the
+      clipped action).
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+
+    def __init__(self, robot: str = "walker2d", backend: str = "mujoco") -> None:
+        spec = ROBOTS.get(robot)
+        self.robot_name = robot
+        self.backend_name = backend
+        self.robot = spec.description
+        self.backend = make_backend(backend, spec.description)
+        self.task = WalkTask(
+            spec.task, spec.description.joint_ranges(), spec.description.control_dt
+        )
+        self.observation_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, (OBS_DIM,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
+        self._last_obs = np.zeros(OBS_DIM, dtype=np.float32)
+        self._state: BipedState | None = None
+
+    @property
+    def dt(self) -> float:
+        """Control step, s."""
+        return self.robot.control_dt
+
+    @property
+    def state(self) -> BipedState:
+        """The backend state after the last reset or step."""
+        if self._state is None:
+            raise RuntimeError("call reset() first")
+        return self._state
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        state = self.backend.reset(self.task.sample_reset_pose(self.np_random))
+        self._state = state
+        self._last_obs = self.task.reset(state)
+        info = self._info(state, (0.0,) * len(DEFAULT_TERMS), unstable=False)
+        return self._last_obs, info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        a = validate_action(action)
+        state = self.backend.step(a)
+        self._state = state
+        obs, terms = self.task.step(state, a)
+        reward = float(sum(terms))
+        # Every state quantity enters the observation or the reward: NaN/inf shows there.
+        if state.diverged or not (math.isfinite(reward) and np.isfinite(obs).all()):
+            terms = (-1.0,) + (0.0,) * (len(DEFAULT_TERMS) - 1)
+            return self._last_obs, -1.0, True, False, self._info(state, terms, unstable=True)
+        self._last_obs = obs
+        terminated = self.task.terminated(terms)
+        return obs, reward, terminated, False, self._info(state, terms, unstable=False)
+
+    def _info(self, state: BipedState, terms: tuple[float, ...], unstable: bool) -> dict[str, Any]:
+        info: dict[str, Any] = dict(zip(_REWARD_KEYS, terms, strict=True))
+        info["joint_angles"] = state.joint_pos
+        info["foot_contacts"] = state.foot_contact
+        info["sim_unstable"] = unstable
+        info["x_position"] = float(state.torso_pos[0])
+        return info
+
+    def snapshot(self) -> EnvSnapshot:
+        """An exact copy of the current state (simulator and task); see :meth:`restore`."""
+        return EnvSnapshot(
+            backend=self.backend.snapshot(),
+            z0=self.task.z0,
+            potential=self.task.potential,
+            last_obs=self._last_obs.copy(),
+        )
+
+    def restore(self, snapshot: EnvSnapshot) -> None:
+        """Returns to ``snapshot``; the same actions then reproduce the same steps exactly.
+
+        The step counter of Gymnasium's ``TimeLimit`` wrapper is not part of the env.
+        """
+        self.backend.restore(snapshot.backend)
+        self.task.z0 = snapshot.z0
+        self.task.potential = snapshot.potential
+        self._last_obs = snapshot.last_obs.copy()
+        self._state = self.backend.state()
+
+    def close(self) -> None:
+        self.backend.close()
+
+
+def validate_action(action: Any) -> np.ndarray:
+    """The action as a (6,) float64 array clipped to [-1, 1]; bad input raises ValueError."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != (ACTION_DIM,):
+        raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"action must be finite, got {a.tolist()}")
+    return np.clip(a, -1.0, 1.0)
+
+
+def register_envs() -> None:
+    """Registers every robot × backend id with Gymnasium (idempotent)."""
+    for robot in ROBOTS.names():
+        for backend in BACKENDS.names():
+            eid = env_id(robot, backend)
+            if eid in gym.registry:
+                continue
+            gym.register(
+                id=eid,
+                entry_point="bipedbench.envs:BipedEnv",
+                kwargs={"robot": robot, "backend": backend},
+                max_episode_steps=ROBOTS.get(robot).task.max_episode_steps,
+            )

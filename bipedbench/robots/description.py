@@ -1,0 +1,327 @@
+"""Simulator-independent robot descriptions.
+
+A robot is described once, here in core, and every backend builds its simulator's model
+from that description. The description carries everything the dynamics depend on
+(bodies, inertias, collision primitives, joints with ranges, actuators, feet), in SI
+units and in one convention:
+
+- the world is z-up, x is forward, the robot walks along +x in the x–z plane;
+- every body has a frame (``pos``/``quat`` relative to its parent's frame) and an
+  explicit inertial (mass, centre of mass, inertia tensor about the centre of mass in
+  the body frame); no simulator derives inertia from geometry;
+- the root body is connected to the world by three *planar* joints (slide x, slide z,
+  hinge y about the root frame's origin) — the Walker2d's planar constraint and the
+  Atlas' boom are the same thing;
+- the six sagittal joints use the paper's sign convention: positive angles are hip and
+  knee flexion and ankle dorsiflexion. Joint axes are chosen so that this holds, so no
+  backend ever flips a sign;
+- a body without a joint is rigidly attached to its parent (locked joints).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]  # (w, x, y, z)
+
+IDENTITY_QUAT: Quat = (1.0, 0.0, 0.0, 0.0)
+
+#: Short names of the six sagittal joints, in the canonical order used by the
+#: observation, the action and every per-joint array of the state.
+SAGITTAL_JOINTS: tuple[str, ...] = ("rh", "rk", "ra", "lh", "lk", "la")
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A capsule between two points of its body's frame."""
+
+    radius: float
+    start: Vec3
+    end: Vec3
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box with half-extents ``half_size``, centred at ``pos``, rotated by ``quat``."""
+
+    half_size: Vec3
+    pos: Vec3 = (0.0, 0.0, 0.0)
+    quat: Quat = IDENTITY_QUAT
+
+
+@dataclass(frozen=True)
+class Sphere:
+    """A sphere centred at ``pos``."""
+
+    radius: float
+    pos: Vec3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A cylinder along the local z axis of (``pos``, ``quat``), ``length`` long."""
+
+    radius: float
+    length: float
+    pos: Vec3 = (0.0, 0.0, 0.0)
+    quat: Quat = IDENTITY_QUAT
+
+
+Geom = Capsule | Box | Sphere | Cylinder
+
+
+@dataclass(frozen=True)
+class Inertial:
+    """Mass properties of a body.
+
+    Attributes:
+        mass: kg.
+        com: centre of mass in the body frame, m.
+        inertia: (ixx, iyy, izz, ixy, ixz, iyz) about the centre of mass, body axes, kg m².
+    """
+
+    mass: float
+    com: Vec3
+    inertia: tuple[float, float, float, float, float, float]
+
+    def tensor(self) -> np.ndarray:
+        """The 3×3 inertia tensor."""
+        ixx, iyy, izz, ixy, ixz, iyz = self.inertia
+        return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A hinge joint at the origin of its child body's frame.
+
+    Attributes:
+        name: joint name, unique in the robot.
+        axis: unit axis in the child body frame (chosen so positive = flexion).
+        range: (lower, upper) limit, rad.
+        damping: viscous damping, N m s / rad.
+        armature: rotor inertia added to the joint, kg m² (not every simulator models it).
+    """
+
+    name: str
+    axis: Vec3
+    range: tuple[float, float]
+    damping: float = 0.0
+    armature: float = 0.0
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body.
+
+    Attributes:
+        name: unique body name.
+        parent: name of the parent body, or ``None`` for the root.
+        pos: origin of this body's frame in the parent's frame (root: in the world at
+            reset, before the planar joints move it).
+        quat: orientation of this body's frame in the parent's frame.
+        inertial: mass properties.
+        geoms: collision primitives, in this body's frame.
+        joint: the hinge to the parent; ``None`` means rigidly attached (locked).
+    """
+
+    name: str
+    parent: str | None
+    pos: Vec3
+    inertial: Inertial
+    geoms: tuple[Geom, ...] = ()
+    joint: Joint | None = None
+    quat: Quat = IDENTITY_QUAT
+
+
+@dataclass(frozen=True)
+class TorqueActuator:
+    """Torque control: ``torque = clip(action, -1, 1) * max_torque``."""
+
+    joint: str
+    max_torque: float
+    kind: Literal["torque"] = "torque"
+
+
+@dataclass(frozen=True)
+class PDActuator:
+    """Position control by a PD law evaluated at every physics step.
+
+    ``torque = clip(kp * (target - q) - kd * qdot, -effort, effort)``; the action in
+    [-1, 1] maps linearly onto the joint's range to give ``target``.
+    """
+
+    joint: str
+    kp: float
+    kd: float
+    effort: float
+    kind: Literal["pd"] = "pd"
+
+
+Actuator = TorqueActuator | PDActuator
+
+
+@dataclass(frozen=True)
+class RobotDescription:
+    """Everything a backend needs to build the robot and its world.
+
+    Attributes:
+        name: robot name (e.g. ``"walker2d"``).
+        bodies: all bodies, parents before children; ``bodies[0]`` is the root.
+        actuators: one per sagittal joint, in the canonical order.
+        sagittal_joints: names of the six actuated joints, in the canonical order
+            ``rh, rk, ra, lh, lk, la``.
+        feet: names of the (right, left) foot bodies.
+        control_dt: duration of one control step, s.
+        substeps: physics steps per control step.
+        friction: sliding friction coefficient of robot–floor contacts (the combined
+            coefficient; each backend sets its own per-geom values to produce it).
+        self_collision: whether robot bodies collide with each other (a body never
+            collides with its ancestors).
+        planar_joint_names: names for the root's (slide x, slide z, hinge y) joints.
+        source: where the figures come from.
+    """
+
+    name: str
+    bodies: tuple[Body, ...]
+    actuators: tuple[Actuator, ...]
+    sagittal_joints: tuple[str, ...]
+    feet: tuple[str, str]
+    control_dt: float
+    substeps: int
+    friction: float
+    self_collision: bool = False
+    planar_joint_names: tuple[str, str, str] = ("root_x", "root_z", "root_pitch")
+    source: str = ""
+    _by_name: dict[str, Body] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        by_name: dict[str, Body] = {}
+        for i, body in enumerate(self.bodies):
+            if body.name in by_name:
+                raise ValueError(f"{self.name}: duplicate body {body.name!r}")
+            if i == 0 and body.parent is not None:
+                raise ValueError(f"{self.name}: the first body must be the root")
+            if i > 0 and body.parent not in by_name:
+                raise ValueError(f"{self.name}: body {body.name!r} listed before its parent")
+            by_name[body.name] = body
+        object.__setattr__(self, "_by_name", by_name)
+        joints = {b.joint.name for b in self.bodies if b.joint is not None}
+        if len(self.sagittal_joints) != 6 or not set(self.sagittal_joints) <= joints:
+            raise ValueError(f"{self.name}: sagittal_joints must name six hinge joints")
+        if tuple(a.joint for a in self.actuators) != self.sagittal_joints:
+            raise ValueError(f"{self.name}: one actuator per sagittal joint, in order")
+        for foot in self.feet:
+            self.body(foot)
+
+    @property
+    def root(self) -> Body:
+        return self.bodies[0]
+
+    @property
+    def physics_dt(self) -> float:
+        return self.control_dt / self.substeps
+
+    def body(self, name: str) -> Body:
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise ValueError(f"{self.name}: no body {name!r}") from None
+
+    def joint(self, name: str) -> Joint:
+        for body in self.bodies:
+            if body.joint is not None and body.joint.name == name:
+                return body.joint
+        raise ValueError(f"{self.name}: no joint {name!r}")
+
+    def joint_body(self, joint_name: str) -> Body:
+        """The body whose joint is ``joint_name``."""
+        for body in self.bodies:
+            if body.joint is not None and body.joint.name == joint_name:
+                return body
+        raise ValueError(f"{self.name}: no joint {joint_name!r}")
+
+    def ancestors(self, name: str) -> list[str]:
+        """Names of the ancestors of body ``name``, nearest first."""
+        out = []
+        parent = self.body(name).parent
+        while parent is not None:
+            out.append(parent)
+            parent = self.body(parent).parent
+        return out
+
+    def joint_ranges(self) -> np.ndarray:
+        """(6, 2) ranges of the sagittal joints, canonical order, rad."""
+        return np.array([self.joint(j).range for j in self.sagittal_joints])
+
+    def total_mass(self) -> float:
+        return float(sum(b.inertial.mass for b in self.bodies))
+
+
+# --- inertia of primitives (solid, uniform density) --------------------------------
+
+
+def capsule_inertial(radius: float, start: Vec3, end: Vec3, density: float = 1000.0) -> Inertial:
+    """Exact mass properties of a solid capsule (cylinder + two hemispheres).
+
+    Used to turn density-based models (Roboschool's ``inertiafromgeom``) into explicit
+    inertials, so both simulators get identical numbers.
+    """
+    p0, p1 = np.asarray(start, float), np.asarray(end, float)
+    length = float(np.linalg.norm(p1 - p0))
+    r = radius
+    m_cyl = density * math.pi * r**2 * length
+    m_hemi = density * (2.0 / 3.0) * math.pi * r**3
+    mass = m_cyl + 2 * m_hemi
+    # About the capsule's own axes (z along the axis), through its centre.
+    i_axial = m_cyl * r**2 / 2 + 2 * m_hemi * 2 * r**2 / 5
+    # Hemisphere's centre of mass sits 3r/8 from its flat face.
+    d = length / 2 + 3 * r / 8
+    i_hemi_own = m_hemi * (2 * r**2 / 5 - (3 * r / 8) ** 2)
+    i_trans = m_cyl * (r**2 / 4 + length**2 / 12) + 2 * (i_hemi_own + m_hemi * d**2)
+    local = np.diag([i_trans, i_trans, i_axial])
+    axis = (p1 - p0) / length if length > 0 else np.array([0.0, 0.0, 1.0])
+    rot = _rotation_from_z(axis)
+    tensor = rot @ local @ rot.T
+    com = (p0 + p1) / 2
+    return Inertial(
+        mass=mass,
+        com=(float(com[0]), float(com[1]), float(com[2])),
+        inertia=(
+            float(tensor[0, 0]),
+            float(tensor[1, 1]),
+            float(tensor[2, 2]),
+            float(tensor[0, 1]),
+            float(tensor[0, 2]),
+            float(tensor[1, 2]),
+        ),
+    )
+
+
+def _rotation_from_z(axis: np.ndarray) -> np.ndarray:
+    """A rotation matrix whose third column is ``axis``."""
+    z = axis / np.linalg.norm(axis)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, z)
+    x /= np.linalg.norm(x)
+    y = np.cross(z, x)
+    return np.column_stack([x, y, z])
+
+
+def quat_from_z_to(direction: np.ndarray) -> Quat:
+    """The quaternion (w, x, y, z) rotating +z onto ``direction`` (shortest arc)."""
+    d = np.asarray(direction, float)
+    d = d / np.linalg.norm(d)
+    z = np.array([0.0, 0.0, 1.0])
+    c = float(np.dot(z, d))
+    if c < -1 + 1e-12:
+        return (0.0, 1.0, 0.0, 0.0)
+    axis = np.cross(z, d)
+    w = 1.0 + c
+    q = np.array([w, *axis])
+    q /= np.linalg.norm(q)
+    return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
