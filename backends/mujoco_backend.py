@@ -259,7 +259,11 @@ class MujocoBackend:
         mujoco.mj_forward(self._model, data)
         m = self.physics.model
         bodies = {
-            n: BodyFigures(mass=float(self._model.body_mass[i]), com=data.xipos[i].copy())
+            n: BodyFigures(
+                mass=float(self._model.body_mass[i]),
+                com=data.xipos[i].copy(),
+                principal_inertia=np.sort(self._model.body_inertia[i]),
+            )
             for n, i in self._body_ids.items()
         }
         joint_names = [b.joint.name for b in self.robot.bodies if b.joint is not None]

@@ -311,9 +311,13 @@ class PyBulletBackend:
         ranges = {}
         for body in self.robot.bodies:
             link = self._link_index[body.name]
-            mass = p.getDynamicsInfo(self._body, link)[0]
+            dynamics = p.getDynamicsInfo(self._body, link)
             state = p.getLinkState(self._body, link, computeForwardKinematics=1)
-            bodies[body.name] = BodyFigures(mass=float(mass), com=np.array(state[0]))
+            bodies[body.name] = BodyFigures(
+                mass=float(dynamics[0]),
+                com=np.array(state[0]),
+                principal_inertia=np.sort(np.array(dynamics[2])),
+            )
             if body.joint is not None:
                 info = p.getJointInfo(self._body, link)
                 ranges[body.joint.name] = (float(info[8]), float(info[9]))

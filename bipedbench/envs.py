@@ -164,7 +164,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         # Every state quantity enters the observation or the reward: NaN/inf shows there.
         if state.diverged or not (math.isfinite(reward) and np.isfinite(obs).all()):
             terms = (-1.0,) + (0.0,) * (len(DEFAULT_TERMS) - 1)
-            return self._last_obs, -1.0, True, False, self._info(state, terms, unstable=True)
+            return self._last_obs.copy(), -1.0, True, False, self._info(state, terms, unstable=True)
         self._last_obs = obs
         terminated = self.task.terminated(terms)
         return obs, reward, terminated, False, self._info(state, terms, unstable=False)

@@ -68,7 +68,8 @@ class BodyFigures:
     """Mass properties of one body as the simulator holds them (world frame at reset)."""
 
     mass: float
-    com: np.ndarray  # (3,) centre of mass, world frame at the reset pose
+    com: np.ndarray  # (3,) centre of mass, world frame at q = 0
+    principal_inertia: np.ndarray  # (3,) principal moments about the centre of mass, sorted
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,208 @@
+"""The Gymnasium envs: API, determinism, reward terms, termination, snapshots, bad input."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import bipedbench
+from bipedbench.rewards.default import DEFAULT_TERMS
+from tests.conftest import BACKEND_NAMES, WALKER_IDS
+
+
+def rollout(env, actions, seed):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rewards = []
+    for a in actions:
+        obs, r, term, trunc, _ = env.step(a)
+        out.append(obs)
+        rewards.append(r)
+        if term or trunc:
+            break
+    return np.array(out), np.array(rewards)
+
+
+@pytest.mark.parametrize("env_id", bipedbench.registered_env_ids())
+def test_check_env(env_id):
+    env = gym.make(env_id).unwrapped
+    check_env(env, skip_render_check=True)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+def test_seeded_determinism(make_env, env_id):
+    actions = np.random.default_rng(0).uniform(-1, 1, (200, 6))
+    obs_a, rew_a = rollout(make_env(env_id), actions, seed=3)
+    # A second env, and the first one again after other episodes: resets are history-free.
+    env_b = make_env(env_id)
+    rollout(env_b, actions[::-1], seed=9)
+    obs_b, rew_b = rollout(env_b, actions, seed=3)
+    np.testing.assert_array_equal(obs_a, obs_b)
+    np.testing.assert_array_equal(rew_a, rew_b)
+    obs_c, _ = rollout(make_env(env_id), actions, seed=4)
+    assert not np.array_equal(obs_a[0], obs_c[0]), "different seeds must give different starts"
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+def test_reward_terms_sum_to_reward(make_env, env_id):
+    env = make_env(env_id)
+    env.reset(seed=0)
+    rng = np.random.default_rng(1)
+    seen_nonzero = dict.fromkeys(DEFAULT_TERMS, False)
+    for _ in range(300):
+        _, reward, term, trunc, info = env.step(rng.uniform(-1.5, 1.5, 6))
+        terms = [info[f"reward_{t}"] for t in DEFAULT_TERMS]
+        assert reward == pytest.approx(sum(terms), abs=1e-12)
+        for t, v in zip(DEFAULT_TERMS, terms, strict=True):
+            seen_nonzero[t] |= v != 0
+        if term or trunc:
+            env.reset()
+    # feet_collision is structurally 0 for the Walker2d (no self-collision).
+    assert all(v for t, v in seen_nonzero.items() if t != "feet_collision"), seen_nonzero
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+def test_zero_torque_walker_falls_and_terminates(make_env, env_id):
+    env = make_env(env_id)
+    env.reset(seed=0)
+    steps, term, trunc = 0, False, False
+    while not (term or trunc):
+        _obs, _reward, term, trunc, info = env.step(np.zeros(6))
+        steps += 1
+    assert term and not trunc
+    assert steps < 200, "a limp walker must fall within a few seconds"
+    assert info["reward_alive"] == -1.0
+    state = env.unwrapped.state
+    assert state.torso_pos[2] < 0.8 or abs(state.torso_rpy[1]) > 1.0
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+def test_truncates_at_1000_steps(make_env, env_id):
+    env = make_env(env_id)
+    assert env.spec.max_episode_steps == 1000
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+def test_snapshot_restore_reproduces_next_50_steps(make_env, env_id):
+    env = make_env(env_id)
+    env.reset(seed=5)
+    rng = np.random.default_rng(2)
+    for _ in range(30):  # into contact with the floor, so contact caches matter
+        env.step(rng.uniform(-0.3, 0.3, 6))
+    base = env.unwrapped
+    snap = base.snapshot()
+    actions = rng.uniform(-1, 1, (50, 6))
+
+    def run():
+        return [base.step(a)[:2] for a in actions]
+
+    first = run()
+    base.restore(snap)
+    second = run()
+    for (o1, r1), (o2, r2) in zip(first, second, strict=True):
+        np.testing.assert_array_equal(o1, o2)
+        assert r1 == r2
+    # And the state differs from the snapshot's, so the restore did something.
+    base.restore(snap)
+    assert not np.array_equal(base.state.joint_pos, first[-1][0][8:20:2])
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_info_and_spaces_are_the_same_on_every_backend(make_env, backend):
+    reference = make_env(WALKER_IDS[0])
+    env = make_env(bipedbench.env_id("walker2d", backend))
+    assert env.observation_space == reference.observation_space
+    assert env.action_space == reference.action_space
+    _, info_ref = reference.reset(seed=0)
+    _obs, info = env.reset(seed=0)
+    assert info.keys() == info_ref.keys()
+    _, _, _, _, info = env.step(np.zeros(6))
+    assert set(info) == {f"reward_{t}" for t in DEFAULT_TERMS} | {
+        "joint_angles",
+        "foot_contacts",
+        "sim_unstable",
+        "x_position",
+    }
+    assert info["joint_angles"].shape == (6,) and info["foot_contacts"].dtype == bool
+
+
+def test_same_seed_gives_the_same_first_observation_on_both_backends(make_env):
+    # The reset pose comes from core, so the layouts line up entry by entry.
+    first = [make_env(eid).reset(seed=11)[0] for eid in WALKER_IDS]
+    np.testing.assert_allclose(first[0], first[1], atol=1e-6)
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+def test_out_of_range_actions_are_clipped(make_env, env_id):
+    env = make_env(env_id)
+    env.reset(seed=0)
+    big = env.step(np.full(6, 7.0))
+    env.reset(seed=0)
+    one = env.step(np.ones(6))
+    np.testing.assert_array_equal(big[0], one[0])
+    assert big[1] == one[1]
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+@pytest.mark.parametrize(
+    ("action", "message"),
+    [
+        (np.zeros(5), "shape"),
+        (np.zeros((2, 6)), "shape"),
+        (np.array([0, 0, np.nan, 0, 0, 0]), "finite"),
+        (np.array([0, np.inf, 0, 0, 0, 0]), "finite"),
+    ],
+)
+def test_bad_actions_raise_clear_errors(make_env, env_id, action, message):
+    env = make_env(env_id)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=message):
+        env.step(action)
+
+
+def test_unknown_names_raise_clear_errors():
+    with pytest.raises(ValueError, match=r"unknown backend 'bullet'.*mujoco, pybullet"):
+        bipedbench.env_id("walker2d", "bullet")
+    with pytest.raises(ValueError, match=r"unknown robot 'hopper'.*walker2d"):
+        bipedbench.env_id("hopper", "mujoco")
+    with pytest.raises(ValueError, match="unknown backend"):
+        bipedbench.BipedEnv(robot="walker2d", backend="isaac")
+
+
+def test_blown_up_simulation_terminates_without_nan(make_env):
+    env = make_env(bipedbench.env_id("walker2d", "mujoco"))
+    obs, _ = env.reset(seed=0)
+    data = env.unwrapped.backend.physics.data
+    data.qvel[:] = np.nan  # what a diverging integrator leaves behind
+    obs, reward, term, _trunc, info = env.step(np.zeros(6))
+    assert term and info["sim_unstable"]
+    assert np.isfinite(obs).all() and reward == -1.0
+
+
+def test_blown_up_pybullet_simulation_terminates_without_nan(make_env):
+    env = make_env(bipedbench.env_id("walker2d", "pybullet"))
+    env.reset(seed=0)
+    backend = env.unwrapped.backend
+    backend._p.resetJointState(backend._body, backend._joints[0], 0.0, float("nan"))
+    obs, reward, term, _trunc, info = env.step(np.zeros(6))
+    assert term and info["sim_unstable"]
+    assert np.isfinite(obs).all() and reward == -1.0
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+def test_feet_contacts_follow_the_feet(make_env, env_id):
+    """The Walker2d starts with its feet 4 cm up, lands on both, and reports it."""
+    env = make_env(env_id)
+    obs, info = env.reset(seed=0)
+    assert not info["foot_contacts"].any() and (obs[20:22] == 0).all()
+    landed = np.zeros(2, dtype=bool)
+    for _ in range(25):
+        obs, _, term, _, info = env.step(np.zeros(6))
+        np.testing.assert_array_equal(obs[20:22], info["foot_contacts"])
+        landed |= info["foot_contacts"]
+        if term:
+            break
+    assert landed.all()
