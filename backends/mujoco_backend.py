@@ -41,12 +41,6 @@ from bipedbench.robots.description import (
 
 FLOOR = "floor"
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
-# MuJoCo resets its data when these fire, so a blown-up step can look finite afterwards.
-_DIVERGENCE_WARNINGS = [
-    int(mujoco.mjtWarning.mjWARN_BADQACC),
-    int(mujoco.mjtWarning.mjWARN_BADQPOS),
-    int(mujoco.mjtWarning.mjWARN_BADQVEL),
-]
 
 
 def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
@@ -204,15 +198,18 @@ class MujocoBackend:
             self._data.ctrl[self._actuators] = self._target_mid + action * self._target_half
         else:
             self._data.ctrl[self._actuators] = action
-        warnings = self._data.warning.number
-        before = int(warnings[_DIVERGENCE_WARNINGS].sum())
+        time_before = self._data.time
         # dm_control's Physics.step sequence: finish the step prepared by the last
         # mj_step1, take the remaining substeps, then bring derived fields up to date.
         mujoco.mj_step2(self._model, self._data)
         if self.robot.substeps > 1:
             mujoco.mj_step(self._model, self._data, self.robot.substeps - 1)
         mujoco.mj_step1(self._model, self._data)
-        self._diverged = self._diverged or int(warnings[_DIVERGENCE_WARNINGS].sum()) > before
+        # When MuJoCo meets a bad qpos/qvel/qacc it warns and calls mj_resetData, which
+        # sets the time back to 0: the state then looks finite, but the step blew up.
+        # (Cheaper than reading the warning counters every step.)
+        if self._data.time < time_before + self.robot.control_dt - 0.5 * self.robot.physics_dt:
+            self._diverged = True
         return self.state()
 
     # --- reading -----------------------------------------------------------------

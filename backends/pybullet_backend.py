@@ -15,6 +15,7 @@ by PyBullet.
 
 from __future__ import annotations
 
+import functools
 import tempfile
 import weakref
 from pathlib import Path
@@ -23,7 +24,6 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 import pybullet
-from pybullet_utils.bullet_client import BulletClient
 
 from bipedbench.geometry import quat_to_rpy
 from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
@@ -144,6 +144,22 @@ def _geom_xml(geom: Geom) -> tuple[np.ndarray, tuple[float, ...], str]:
     raise TypeError(f"unsupported geom {geom!r}")
 
 
+class _Client:
+    """Calls into one PyBullet physics server (``pybullet_utils.BulletClient``'s idea,
+    without its per-call ``inspect`` overhead, which costs more than a physics step)."""
+
+    def __init__(self) -> None:
+        self.id = pybullet.connect(pybullet.DIRECT)
+
+    def __getattr__(self, name: str):
+        fn = functools.partial(getattr(pybullet, name), physicsClientId=self.id)
+        setattr(self, name, fn)  # resolved once per function name
+        return fn
+
+    def disconnect(self) -> None:
+        pybullet.disconnect(physicsClientId=self.id)
+
+
 class PyBulletBackend:
     """A robot description simulated by PyBullet (its own DIRECT connection)."""
 
@@ -151,7 +167,7 @@ class PyBulletBackend:
 
     def __init__(self, robot: RobotDescription) -> None:
         self.robot = robot
-        self._p = p = BulletClient(connection_mode=pybullet.DIRECT)
+        self._p = p = _Client()
         p.setGravity(0, 0, GRAVITY)
         p.setPhysicsEngineParameter(
             fixedTimeStep=robot.physics_dt,
@@ -265,9 +281,17 @@ class PyBulletBackend:
         link = p.getLinkState(
             self._body, self._torso, computeLinkVelocity=1, computeForwardKinematics=1
         )
-        com, frame_pos, frame_quat = np.array(link[0]), np.array(link[4]), link[5]
-        # PyBullet gives the velocity of the link's centre of mass; move it to the frame.
-        lin_vel = np.array(link[6]) + np.cross(np.array(link[7]), frame_pos - com)
+        (cx, cy, cz), frame_pos, frame_quat, (vx, vy, vz), (wx, wy, wz) = (
+            link[0],
+            link[4],
+            link[5],
+            link[6],
+            link[7],
+        )
+        # PyBullet gives the velocity of the link's centre of mass; move it to the frame:
+        # v_frame = v_com + ω × (p_frame − p_com), written out (np.cross is slow on 3-vectors).
+        rx, ry, rz = frame_pos[0] - cx, frame_pos[1] - cy, frame_pos[2] - cz
+        lin_vel = np.array([vx + wy * rz - wz * ry, vy + wz * rx - wx * rz, vz + wx * ry - wy * rx])
         foot_contact = np.zeros(2, dtype=bool)
         for c in p.getContactPoints(bodyA=self._body, bodyB=self._floor):
             if c[3] in self._feet:
@@ -281,7 +305,7 @@ class PyBulletBackend:
         x, y, z, w = frame_quat
         return BipedState(
             time=self._steps * self.robot.control_dt,
-            torso_pos=frame_pos,
+            torso_pos=np.array(frame_pos),
             torso_rpy=quat_to_rpy(w, x, y, z),
             torso_lin_vel=lin_vel,
             joint_pos=q,

@@ -162,7 +162,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         obs, terms = self.task.step(state, a)
         reward = float(sum(terms))
         # Every state quantity enters the observation or the reward: NaN/inf shows there.
-        if state.diverged or not (math.isfinite(reward) and np.isfinite(obs).all()):
+        if state.diverged or not math.isfinite(reward + float(obs.sum())):
             terms = (-1.0,) + (0.0,) * (len(DEFAULT_TERMS) - 1)
             return self._last_obs.copy(), -1.0, True, False, self._info(state, terms, unstable=True)
         self._last_obs = obs
@@ -206,9 +206,10 @@ def validate_action(action: Any) -> np.ndarray:
     a = np.asarray(action, dtype=np.float64)
     if a.shape != (ACTION_DIM,):
         raise ValueError(f"action must have shape ({ACTION_DIM},), got {a.shape}")
-    if not np.isfinite(a).all():
+    # The sum is NaN or inf iff an entry is (one reduction instead of isfinite + all).
+    if not math.isfinite(a.sum()) and not np.isfinite(a).all():
         raise ValueError(f"action must be finite, got {a.tolist()}")
-    return np.clip(a, -1.0, 1.0)
+    return np.minimum(np.maximum(a, -1.0), 1.0)
 
 
 def register_envs() -> None:

@@ -16,9 +16,12 @@ import numpy as np
 from bipedbench.robots.description import RobotDescription
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class BipedState:
     """The robot's state after a control step, in world coordinates (z up, x forward).
+
+    Read-only by convention (not ``frozen``: a frozen dataclass is slower to build, and
+    one is built every step).
 
     Per-joint arrays use the canonical order ``rh, rk, ra, lh, lk, la`` and the paper's
     sign convention (flexion / dorsiflexion positive), radians.

@@ -86,7 +86,7 @@ class WalkTask:
 
     def observation(self, state: BipedState) -> np.ndarray:
         """The 22-dim observation of SPEC §1, clipped to ±5, float32 (NaN stays NaN)."""
-        return self._observation(state, self.normalised_joint_pos(state))
+        return self._observation(state, self.normalised_joint_pos(state), 0.1 * state.joint_vel)
 
     def step(self, state: BipedState, action: np.ndarray) -> tuple[np.ndarray, tuple[float, ...]]:
         """Observation and r^d terms for the step that led to ``state``.
@@ -94,6 +94,7 @@ class WalkTask:
         Advances the progress potential, so call it once per environment step.
         """
         joint_pos_norm = self.normalised_joint_pos(state)
+        joint_speed = 0.1 * state.joint_vel  # Roboschool's observed joint speed
         potential = self._potential_of(state)
         progress = potential - self.potential
         self.potential = potential
@@ -102,14 +103,16 @@ class WalkTask:
             pitch=float(state.torso_rpy[1]),
             progress=progress,
             action=action,
-            joint_speed_obs=0.1 * state.joint_vel,
+            joint_speed_obs=joint_speed,
             joint_pos_norm=joint_pos_norm,
             feet_other_contacts=int(state.foot_other_contact.sum()),
             params=self.config.reward,
         )
-        return self._observation(state, joint_pos_norm), terms
+        return self._observation(state, joint_pos_norm, joint_speed), terms
 
-    def _observation(self, state: BipedState, joint_pos_norm: np.ndarray) -> np.ndarray:
+    def _observation(
+        self, state: BipedState, joint_pos_norm: np.ndarray, joint_speed: np.ndarray
+    ) -> np.ndarray:
         x, y, z = state.torso_pos
         roll, pitch, yaw = state.torso_rpy
         target_angle = math.atan2(-y, self.config.target_distance - x) - yaw
@@ -128,9 +131,10 @@ class WalkTask:
             pitch,
         )
         obs[8:20:2] = joint_pos_norm
-        obs[9:20:2] = 0.1 * state.joint_vel
+        obs[9:20:2] = joint_speed
         obs[20:22] = state.foot_contact
-        return np.clip(obs, -OBS_CLIP, OBS_CLIP, out=obs)
+        # minimum/maximum rather than np.clip: the same result, a third of the overhead.
+        return np.minimum(np.maximum(obs, -OBS_CLIP, out=obs), OBS_CLIP, out=obs)
 
     @staticmethod
     def terminated(terms: tuple[float, ...]) -> bool:
