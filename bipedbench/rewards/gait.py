@@ -286,13 +286,14 @@ def gait_rewards(
         scored = complete & (starts >= stage2)
         lhs, lhs_prev = left_strikes_of_gaits(left, starts[scored], ends[scored])
         per_gait = score_gaits(q, starts[scored], ends[scored], lhs, lhs_prev, p)
+        # Steps outside any closed gait point at an extra zero after the last gait.
         gait_of_step = np.searchsorted(right, np.arange(n_steps), side="right") - 1
         in_gait = (gait_of_step >= 0) & (gait_of_step < len(starts))
-        gait_of_step = np.where(in_gait, gait_of_step, 0)
+        gait_of_step = np.where(in_gait, gait_of_step, len(starts))
         for name, gait_values in per_gait.items():
-            full = np.zeros(len(starts))
-            full[scored] = gait_values
-            values[name][:n_steps] = np.where(in_gait, full[gait_of_step], 0.0)
+            per_gait_or_zero = np.zeros(len(starts) + 1)
+            per_gait_or_zero[np.flatnonzero(scored)] = gait_values
+            values[name][:n_steps] = per_gait_or_zero[gait_of_step]
 
         t = np.arange(n_steps)
         n_now = np.searchsorted(closes, t, side="right")
