@@ -9,8 +9,10 @@ default reward r^d are added by :class:`GaitRewardShaper`, not here.
 
 Two forms: :func:`gait_rewards` scores a whole episode at once (vectorised) and
 :class:`GaitRewardStream` is fed step by step by the training loop and returns corrections
-for transitions already stored. Both find the same events and score every gait with the same
-functions (:func:`score_gaits`, :func:`left_strikes_of_gaits`); the test suite checks they agree.
+for transitions already stored. Both score every gait with the same functions
+(:func:`left_strikes_of_gaits`, :func:`score_gaits`) and share the stage rule; event detection
+is vectorised offline (:func:`heel_strikes`) and incremental when streaming (``_Debouncer``), and
+the test suite checks on random episodes that the two forms agree.
 
 Details the paper leaves open, as decided here:
 
@@ -38,9 +40,10 @@ Details the paper leaves open, as decided here:
   gait phase (linear interpolation), then r^gs = w · Σ_joint cos(right, left) on the raw angles
   (a zero-norm curve has similarity 0). No previous left strike → r^gs = 0.
 - **r^n.** n_t = the number of complete gaits whose closing strike is dated ≤ t, and
-  r^n_t = w · (n_{min(t+H, T−1)} − n_t): the complete gaits closing in (t, t+H]; gaits after
-  the episode's last step count as none, so nothing is left to flush at the episode end. r^n_t is
-  final once step t + H + debounce − 1 has been seen.
+  r^n_t = w · (n_{min(t+H, T−1)} − n_t): the complete gaits closing in (t, t+H]. Gaits after
+  the episode's last step count as none, also when a time limit cut the episode, so nothing is
+  left to flush at the episode end. r^n_t is final once step t + H + debounce − 1 has been seen.
+  With ``stage2_after_gaits=0`` stage 2, and so r^n, starts at step 0.
 - **r^s.** t^s is the number of consecutive steps up to and including t with both *raw*
   contacts set (a duration, so not debounced). At the first step with t^s > ``double_support_steps``
   r^s = −2.0 on that step only (the paper; ``double_support_whole_run`` gives the original code's
@@ -121,7 +124,7 @@ def check_terms(terms: Collection[str]) -> tuple[str, ...]:
     return tuple(name for name in TERMS if name in terms)
 
 
-# --- Rules shared by both forms ---------------------------------------------------------------
+# --- Rules -----------------------------------------------------------------------------------
 
 
 def heel_strikes(contact: np.ndarray, debounce: int = 3) -> np.ndarray:
@@ -312,7 +315,8 @@ def gait_rewards(
 # --- Streaming form ---------------------------------------------------------------------------
 
 
-_NO_CORRECTION = (np.zeros(0, np.int64), np.zeros(0, np.float64))
+def _no_correction() -> tuple[np.ndarray, np.ndarray]:
+    return np.zeros(0, np.int64), np.zeros(0, np.float64)
 
 
 @dataclass
@@ -343,7 +347,7 @@ class GaitUpdate:
     def merged_corrections(self) -> tuple[np.ndarray, np.ndarray]:
         """All terms' corrections as unique, sorted indices with summed deltas."""
         if not self.corrections:
-            return _NO_CORRECTION
+            return _no_correction()
         idx = np.concatenate([i for i, _ in self.corrections.values()])
         deltas = np.concatenate([d for _, d in self.corrections.values()])
         unique, inverse = np.unique(idx, return_inverse=True)
@@ -377,7 +381,8 @@ class GaitRewardStream:
 
     ``step`` returns the current step's values (only r^s is ever non-zero there) and
     corrections for earlier steps of the episode; ``end_episode`` returns the last corrections.
-    Accumulating everything gives exactly :func:`gait_rewards` of the same episode.
+    Accumulating everything gives :func:`gait_rewards` of the same episode (r^n up to float
+    rounding: it arrives as one ``w_n`` per gait instead of ``w_n`` times a count).
     """
 
     def __init__(self, params: GaitRewardParams | None = None, terms: Collection[str] = TERMS):
@@ -467,7 +472,7 @@ class GaitRewardStream:
         if name not in self.terms or stop <= first or value == 0.0:
             return
         idx = np.arange(first, stop, dtype=np.int64)
-        old_idx, old_d = update.corrections.get(name, _NO_CORRECTION)
+        old_idx, old_d = update.corrections.get(name, _no_correction())
         update.corrections[name] = (np.r_[old_idx, idx], np.r_[old_d, np.full(len(idx), value)])
 
 
