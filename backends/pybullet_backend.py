@@ -355,14 +355,19 @@ class PyBulletBackend:
 
     def snapshot(self) -> Snapshot:
         state_id = self._p.saveState()
-        snap = Snapshot(backend=self.name, data=(state_id, self._steps, self._torque.copy()))
+        snap = Snapshot(
+            backend=self.name, data=(self._p.id, state_id, self._steps, self._torque.copy())
+        )
         weakref.finalize(snap, _remove_state, weakref.ref(self), state_id)
         return snap
 
     def restore(self, snapshot: Snapshot) -> None:
         if snapshot.backend != self.name:
             raise ValueError(f"cannot restore a {snapshot.backend} snapshot into {self.name}")
-        state_id, steps, torque = snapshot.data
+        client, state_id, steps, torque = snapshot.data
+        if client != self._p.id:
+            # saveState lives inside one physics server; it means nothing in another.
+            raise ValueError("a PyBullet snapshot can only be restored into the env that took it")
         self._p.restoreState(state_id)
         self._steps = steps
         self._torque = torque.copy()

@@ -57,6 +57,8 @@ class BipedState:
 class Snapshot:
     """An exact copy of a backend's full simulator state (opaque to core).
 
+    Valid for the backend instance that took it (PyBullet keeps it inside its server).
+
     Attributes:
         backend: the backend's name; restoring into another backend is an error.
         data: the backend's own payload.
