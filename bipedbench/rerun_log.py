@@ -41,6 +41,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import uuid
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -346,12 +347,20 @@ def check_writable(path: str | Path) -> Path:
 
 
 def write_rrd(
-    episodes: Sequence[Episode], robot: RobotDescription, path: str | Path, run_id: str = "rollout"
+    episodes: Sequence[Episode],
+    robot: RobotDescription,
+    path: str | Path,
+    run_id: str | None = None,
 ) -> Path:
-    """Writes ``episodes`` to ``path``, one recording each; returns the path."""
+    """Writes ``episodes`` to ``path``, one recording each; returns the path.
+
+    Recording ids are ``<run_id>-<random>-ep<i>`` (``run_id`` defaults to the file's stem):
+    the viewer merges recordings that share an id, so two files never do.
+    """
     if not episodes:
         raise ValueError("no episodes to write")
     p = check_writable(path)
+    run_id = f"{run_id or p.stem}-{uuid.uuid4().hex[:8]}"
     if len(episodes) == 1:
         _write_one(episodes[0], robot, p, f"{run_id}-ep0")
         return p
@@ -392,7 +401,7 @@ def log_rollout(
     eps = run_rollout(
         env, policy, episodes=episodes, seed=seed, max_steps=max_steps, policy_name=policy_name
     )
-    return write_rrd(eps, env.unwrapped.robot, p, run_id=run_id or p.stem)
+    return write_rrd(eps, env.unwrapped.robot, p, run_id=run_id)
 
 
 def spawn_viewer(path: str | Path) -> str:

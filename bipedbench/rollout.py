@@ -47,7 +47,11 @@ POLICY_NAMES: tuple[str, ...] = ("random", "zero", "hold")
 
 @runtime_checkable
 class Policy(Protocol):
-    """Anything that maps an observation (22,) to an action (6,) in [-1, 1]."""
+    """Anything that maps an observation (22,) to an action (6,) in [-1, 1].
+
+    A stateful policy (e.g. one acting on a window of observations) may also define
+    ``reset()``; :func:`run_episode` calls it before each episode.
+    """
 
     def __call__(self, obs: np.ndarray) -> np.ndarray: ...
 
@@ -202,6 +206,9 @@ def run_episode(
         frames["c"].append(state.foot_contact.copy())
         frames["o"].append(np.array(obs, dtype=np.float32))
 
+    reset = getattr(policy, "reset", None)
+    if callable(reset):
+        reset()
     obs, _ = env.reset(seed=seed)
     record(obs)
     actions: list[np.ndarray] = []
