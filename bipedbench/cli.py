@@ -67,7 +67,7 @@ def rollout(
     from bipedbench.rollout import Policy, load_policy, make_env, make_policy, run_rollout
 
     def fail(message: str, code: int = 2) -> typer.Exit:
-        Console(stderr=True).print(f"[red]error:[/red] {message}", highlight=False)
+        Console(stderr=True).print(f"[red]error:[/red] {message}", highlight=False, soft_wrap=True)
         return typer.Exit(code)
 
     for kind, name, registry in (("backend", backend, BACKENDS), ("robot", robot, ROBOTS)):
