@@ -326,8 +326,7 @@ def _write_one(episode: Episode, robot: RobotDescription, path: Path, recording_
         else ("gait terms and events skipped: bipedbench.rewards.gait is not available")
     )
     log_episode(rec, episode, robot, gait, gait_note=note)
-    rec.flush()
-    rec.disconnect()
+    rec.disconnect()  # flushes and writes the footer; the file is complete after this
 
 
 def check_writable(path: str | Path) -> Path:
