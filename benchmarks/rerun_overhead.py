@@ -125,7 +125,12 @@ def main() -> None:
         f"{args.rounds} alternating rounds.\n"
         "Budget: at most 2× (issue 6).\n\n"
         f"Command: `python benchmarks/rerun_overhead.py --write`. Machine: {machine}.\n\n"
-        f"{body}\n{END}"
+        f"{body}\n\n"
+        "Recording the episode (link poses, state) is a per-step cost; writing the `.rrd`\n"
+        "adds a fixed cost per file (tens of ms: rerun's encoder threads, footer) plus a\n"
+        "per-step part. Short episodes that fall early therefore exceed 2× end-to-end, while\n"
+        "full-length evaluation episodes are where the budget applies.\n"
+        f"{END}"
     )
     text = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
     if START in text:

@@ -222,3 +222,35 @@ def test_cli_spawn_without_display_says_so(tmp_path, monkeypatch):
     assert result.exit_code == 1
     assert "no display" in result.output
     assert rrd.exists()
+
+
+def test_gait_terms_and_events_are_logged_when_the_gait_module_exists(tmp_path, monkeypatch):
+    """With a stand-in gait module (real physics, scripted gait result) the gait data lands."""
+    import sys
+    import types
+
+    class Result:
+        def __init__(self, contacts, joint_angles):
+            n = len(contacts)
+            self.terms = {"rs": np.zeros(n), "rn": np.full(n, 0.05)}
+            self.right_strikes, self.left_strikes = np.array([0, 3]), np.array([1])
+            self.terminated_at = n - 1
+
+    fake = types.ModuleType("bipedbench.rewards.gait")
+    fake.gait_rewards = Result
+    monkeypatch.setitem(sys.modules, "bipedbench.rewards.gait", fake)
+    env = make_env("walker2d", "mujoco")
+    try:
+        path = log_rollout(env, make_policy("zero"), tmp_path / "g.rrd", max_steps=5)
+    finally:
+        env.close()
+    (rec,) = read_rrd(path)
+    assert rec["reward/gait/rn"]["step"] == [1, 2, 3, 4, 5]
+    # Transition t of the gait reward is step t + 1.
+    assert rec["gait/heel_strike/right_foot"]["step"] == [1, 4]
+    assert rec["gait/heel_strike/left_foot"]["step"] == [2]
+    assert rec["gait/boundary"]["step"] == [1, 4]
+    events = [(s, t[0]) for s, t in zip(rec["events"]["step"], rec["events"]["TextLog:text"],
+                                          strict=True)]  # fmt: skip
+    assert (4, "gait boundary: gait 0 = steps 1..3 (3 steps)") in events
+    assert any(s == 5 and "double support" in t for s, t in events)
