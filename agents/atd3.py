@@ -1,0 +1,157 @@
+"""ATD3 (the paper's Adversarial TD3): TD3 with adversarial critics and a mean-Q actor.
+
+SPEC §3 / paper Alg. 1: the target is TD3's, y = r + γ(1 − done)·min(Q1′, Q2′)(s′, ã′);
+the critics minimise MSE(Q1, y) + MSE(Q2, y) − β·MSE(Q1, Q2) (β = 0.1), which pushes the two
+estimates to opposite sides of y; the delayed actor maximises (Q1 + Q2)/2.
+Networks are TD3's 400-300 MLPs.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from bipedbench.agents.common import (
+    Batch,
+    MLPActor,
+    MLPCritic,
+    load_modules_state,
+    make_adam,
+    modules_state,
+    obs_tensor,
+    soft_update,
+    target_policy_action,
+)
+from bipedbench.agents.td3 import td3_target
+
+
+@dataclass
+class ATD3Config:
+    """ATD3 hyper-parameters; the defaults are the paper's (SPEC §3)."""
+
+    actor_lr: float = 1e-3
+    """Adam learning rate of the actor."""
+    critic_lr: float = 1e-3
+    """Adam learning rate of the two critics (one optimiser)."""
+    gamma: float = 0.99
+    """Discount factor γ."""
+    tau: float = 0.005
+    """Target-network update rate τ."""
+    policy_noise: float = 0.2
+    """Std of the target policy smoothing noise (actions in [-1, 1])."""
+    noise_clip: float = 0.5
+    """The smoothing noise is clipped to ±noise_clip."""
+    policy_delay: int = 2
+    """Actor and target updates happen every ``policy_delay`` critic updates."""
+    beta: float = 0.1
+    """Weight β of the adversarial term −β·MSE(Q1, Q2) (the paper keeps β in [0, 0.5))."""
+    hidden_sizes: tuple[int, ...] = (400, 300)
+    """Hidden layer sizes of the actor and of each critic."""
+
+
+def atd3_critic_loss(
+    q1: torch.Tensor, q2: torch.Tensor, y: torch.Tensor, beta: float
+) -> torch.Tensor:
+    """MSE(Q1, y) + MSE(Q2, y) − β·MSE(Q1, Q2); the last term reaches both critics."""
+    return F.mse_loss(q1, y) + F.mse_loss(q2, y) - beta * F.mse_loss(q1, q2)
+
+
+def atd3_actor_loss(q1_pi: torch.Tensor, q2_pi: torch.Tensor) -> torch.Tensor:
+    """−mean (Q1 + Q2)/2 at (s, π(s)): the actor maximises the mean of both critics."""
+    return -(0.5 * (q1_pi + q2_pi)).mean()
+
+
+class ATD3:
+    """ATD3 agent on single observations (window T = 1)."""
+
+    config_class: ClassVar[type] = ATD3Config
+
+    def __init__(
+        self, obs_dim: int, act_dim: int, config: ATD3Config, device: torch.device
+    ) -> None:
+        if not 0.0 <= config.beta < 0.5:
+            # β ≥ 0.5 lets the adversarial term dominate: the critics diverge (paper §III-B).
+            raise ValueError(f"beta must be in [0, 0.5), got {config.beta}")
+        self.config = config
+        self.device = torch.device(device)
+        self.window = 1
+        hidden = tuple(config.hidden_sizes)
+        self.actor = MLPActor(obs_dim, act_dim, hidden).to(self.device)
+        self.q1 = MLPCritic(obs_dim, act_dim, hidden).to(self.device)
+        self.q2 = MLPCritic(obs_dim, act_dim, hidden).to(self.device)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.q1_target = copy.deepcopy(self.q1).requires_grad_(False)
+        self.q2_target = copy.deepcopy(self.q2).requires_grad_(False)
+        self.actor_opt = make_adam(self.actor.parameters(), config.actor_lr)
+        self.critic_opt = make_adam(
+            [*self.q1.parameters(), *self.q2.parameters()], config.critic_lr
+        )
+        self.updates = 0
+
+    @torch.no_grad()
+    def act(self, obs_window: np.ndarray) -> np.ndarray:
+        obs = obs_tensor(obs_window, self.device)[:, -1]
+        return self.actor(obs)[0].cpu().numpy()
+
+    def update(self, batch: Batch) -> dict[str, torch.Tensor]:
+        cfg = self.config
+        obs, next_obs = batch.obs[:, -1], batch.next_obs[:, -1]
+        with torch.no_grad():
+            next_action = target_policy_action(
+                self.actor_target, next_obs, batch.action, cfg.policy_noise, cfg.noise_clip
+            )
+            y = td3_target(
+                batch.reward,
+                batch.not_done,
+                self.q1_target(next_obs, next_action),
+                self.q2_target(next_obs, next_action),
+                cfg.gamma,
+            )
+        q1, q2 = self.q1(obs, batch.action), self.q2(obs, batch.action)
+        critic_loss = atd3_critic_loss(q1, q2, y, cfg.beta)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+        metrics = {
+            "critic_loss": critic_loss.detach(),
+            "q_mean": (0.5 * (q1 + q2)).detach().mean(),
+            "q_gap": (q1 - q2).detach().abs().mean(),
+        }
+
+        self.updates += 1
+        if self.updates % cfg.policy_delay == 0:
+            pi = self.actor(obs)
+            actor_loss = atd3_actor_loss(self.q1(obs, pi), self.q2(obs, pi))
+            self.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            self.actor_opt.step()
+            soft_update(self.actor_target, self.actor, cfg.tau)
+            soft_update(self.q1_target, self.q1, cfg.tau)
+            soft_update(self.q2_target, self.q2, cfg.tau)
+            metrics["actor_loss"] = actor_loss.detach()
+        return metrics
+
+    def state_dict(self) -> dict[str, Any]:
+        return {**modules_state(self, _MODULES), "updates": self.updates}
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        load_modules_state(self, state, _MODULES)
+        self.updates = int(state["updates"])
+
+
+_MODULES = (
+    "actor",
+    "q1",
+    "q2",
+    "actor_target",
+    "q1_target",
+    "q2_target",
+    "actor_opt",
+    "critic_opt",
+)

@@ -1,0 +1,145 @@
+"""Pieces the built-in agents share: the agent interface, the batch type, MLP networks.
+
+Everything here is used by more than one algorithm file; an algorithm's own logic (its
+losses and update) stays in its file.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+import torch
+from torch import nn
+
+
+@dataclass
+class Batch:
+    """A minibatch of transitions on the agent's device.
+
+    Attributes:
+        obs: ``(B, T, obs_dim)`` windows of observations ending at s (T = the agent's window).
+        action: ``(B, act_dim)`` actions in [-1, 1].
+        reward: ``(B,)`` training rewards.
+        next_obs: ``(B, T, obs_dim)`` windows ending at s'.
+        not_done: ``(B,)`` 0 where s' is terminal, 1 otherwise (a time limit is not terminal).
+    """
+
+    obs: torch.Tensor
+    action: torch.Tensor
+    reward: torch.Tensor
+    next_obs: torch.Tensor
+    not_done: torch.Tensor
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """What the training loop needs from an agent.
+
+    An agent class is registered by name; the loop builds it as
+    ``cls(obs_dim, act_dim, config, device)`` with ``config`` an instance of
+    ``cls.config_class`` (a dataclass). Actions are always in [-1, 1]; the loop scales them
+    to the environment's bounds.
+    """
+
+    config_class: ClassVar[type]
+    config: Any
+    window: int
+    """Length T of the observation window the agent acts on (1 for an MLP agent)."""
+
+    def act(self, obs_window: np.ndarray) -> np.ndarray:
+        """Deterministic action ``(act_dim,)`` for one ``(T, obs_dim)`` observation window."""
+        ...
+
+    def update(self, batch: Batch) -> Mapping[str, torch.Tensor]:
+        """One gradient update; returns detached 0-d metric tensors (no host sync)."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to resume: tensors, numbers, strings, nested dicts/lists."""
+        ...
+
+    def load_state_dict(self, state: Mapping[str, Any]) -> None:
+        """Restores what :meth:`state_dict` returned."""
+        ...
+
+
+def mlp(sizes: Sequence[int], out_act: nn.Module | None = None) -> nn.Sequential:
+    """Linear layers of the given sizes with ReLU between them (and ``out_act`` after)."""
+    layers: list[nn.Module] = []
+    for i in range(len(sizes) - 1):
+        layers.append(nn.Linear(sizes[i], sizes[i + 1]))
+        if i < len(sizes) - 2:
+            layers.append(nn.ReLU())
+    if out_act is not None:
+        layers.append(out_act)
+    return nn.Sequential(*layers)
+
+
+class MLPActor(nn.Module):
+    """π(s): MLP with ReLU hidden layers and a tanh output (TD3's 400-300 actor)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
+        super().__init__()
+        self.net = mlp([obs_dim, *hidden, act_dim], nn.Tanh())
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.net(obs)
+
+
+class MLPCritic(nn.Module):
+    """Q(s, a): MLP on the concatenation of s and a (TD3's 400-300 critic)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
+        super().__init__()
+        self.net = mlp([obs_dim + act_dim, *hidden, 1])
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([obs, action], dim=-1)).squeeze(-1)
+
+
+def make_adam(params: Iterable[nn.Parameter], lr: float) -> torch.optim.Adam:
+    """Adam with the fused kernel (one kernel for all parameters) where torch offers it."""
+    params = list(params)
+    try:
+        return torch.optim.Adam(params, lr=lr, fused=True)
+    except (RuntimeError, ValueError):  # fused unsupported for this device/dtype
+        return torch.optim.Adam(params, lr=lr)
+
+
+@torch.no_grad()
+def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """θ′ ← τ·θ + (1 − τ)·θ′ for every parameter, in one fused call."""
+    torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+
+
+def target_policy_action(
+    actor_target: nn.Module,
+    next_obs: torch.Tensor,
+    action_like: torch.Tensor,
+    policy_noise: float,
+    noise_clip: float,
+) -> torch.Tensor:
+    """TD3's target policy smoothing: π′(s′) + clip(N(0, σ), −c, c), clipped to [−1, 1]."""
+    noise = (torch.randn_like(action_like) * policy_noise).clamp(-noise_clip, noise_clip)
+    return (actor_target(next_obs) + noise).clamp(-1.0, 1.0)
+
+
+def obs_tensor(obs_window: np.ndarray, device: torch.device) -> torch.Tensor:
+    """One ``(T, obs_dim)`` window as a ``(1, T, obs_dim)`` float32 tensor on ``device``."""
+    return torch.as_tensor(np.asarray(obs_window, np.float32), device=device).unsqueeze(0)
+
+
+def modules_state(owner: object, names: Sequence[str]) -> dict[str, Any]:
+    """``{name: owner.<name>.state_dict()}`` for networks and optimisers."""
+    return {name: getattr(owner, name).state_dict() for name in names}
+
+
+def load_modules_state(owner: object, state: Mapping[str, Any], names: Sequence[str]) -> None:
+    """Inverse of :func:`modules_state`; a missing entry raises ``KeyError`` naming it."""
+    for name in names:
+        if name not in state:
+            raise KeyError(f"agent state has no entry {name!r}")
+        getattr(owner, name).load_state_dict(state[name])

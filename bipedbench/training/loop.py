@@ -1,0 +1,451 @@
+"""The training loop: the paper's protocol (SPEC §3), logging, evaluation, checkpoints, resume.
+
+Per episode: reset (seeded from (seed, episode)), act (uniform random for the first
+``start_steps`` steps, then π(s) + N(0, σ) clipped to [-1, 1]), feed every step through the
+reward shaper, store the shaped reward, apply the shaper's corrections to stored transitions.
+At the episode's end: the shaper's final corrections, then as many updates as the episode had
+steps (once ``start_steps`` steps are done), one row in ``train.csv``. Every ``eval_every``
+steps (and at the last step) the deterministic policy is evaluated on r^d in a separate env.
+At the first episode end every ``checkpoint_every`` steps the whole state — agent, replay
+buffer, RNG states, counters — is saved, so ``resume`` continues exactly as if never stopped.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.metadata
+import math
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Iterator, Mapping
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from bipedbench.agents import get_agent
+from bipedbench.agents.common import Batch
+from bipedbench.training.buffer import ReplayBuffer
+from bipedbench.training.checkpoint import (
+    CheckpointError,
+    CsvLog,
+    load_checkpoint,
+    load_tensors,
+    read_json,
+    save_checkpoint,
+    save_tensors,
+    write_json,
+)
+from bipedbench.training.config import ConfigError, RunConfig, from_dict, to_jsonable
+from bipedbench.training.environment import (
+    ActionScaler,
+    ObsWindow,
+    episode_seed,
+    gym_id,
+    make_env,
+)
+from bipedbench.training.evaluation import evaluate
+from bipedbench.training.rewards import make_reward_shaper
+
+TRAIN_STREAM = 0
+CHECKPOINT_FORMAT = 1
+UPDATE_CHUNK = 1000  # batches sampled and moved to the device at once
+EVAL_COLUMNS = [
+    "step",
+    "mean_return",
+    "std_return",
+    "mean_length",
+    "min_return",
+    "max_return",
+    "wall_time",
+]
+TRAIN_COLUMNS = [
+    "step",
+    "episode",
+    "length",
+    "return",
+    "env_return",
+    "updates",
+    "critic_loss",
+    "actor_loss",
+    "q_mean",
+    "steps_per_s",
+    "wall_time",
+]
+
+
+class RunDirError(ValueError):
+    """The run directory cannot be used (exists already, or is not a run directory)."""
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` → cuda when available, else cpu; other names must be usable devices."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    try:
+        device = torch.device(name)
+    except RuntimeError as exc:
+        raise ConfigError(f"invalid device {name!r}: {exc}") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ConfigError(f"device {name!r} requested but CUDA is not available")
+    return device
+
+
+def environment_info() -> dict[str, Any]:
+    """Package versions and the git commit of the source tree (if it is a git checkout)."""
+    versions = {"python": platform.python_version()}
+    for dist in ("bipedbench", "torch", "numpy", "gymnasium", "mujoco", "pybullet"):
+        with contextlib.suppress(importlib.metadata.PackageNotFoundError):
+            versions[dist] = importlib.metadata.version(dist)
+    commit: str | None = None
+    with contextlib.suppress(OSError, subprocess.SubprocessError):
+        here = Path(__file__).resolve().parent
+        out = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
+        )
+        if out.returncode == 0:
+            commit = out.stdout.strip()
+            dirty = subprocess.run(
+                ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                capture_output=True,
+                text=True,
+                timeout=5,
+            )
+            if dirty.stdout.strip():
+                commit += "-dirty"
+    return {"versions": versions, "git_commit": commit}
+
+
+def read_run_config(run_dir: Path) -> RunConfig:
+    """The :class:`RunConfig` saved in ``run_dir/config.json``."""
+    path = run_dir / "config.json"
+    if not path.is_file():
+        raise RunDirError(f"{run_dir} is not a bipedbench run directory (no config.json)")
+    data = read_json(path)
+    if not isinstance(data, dict) or "run" not in data:
+        raise ConfigError(f"{path}: malformed config (no 'run' section)")
+    try:
+        return RunConfig.from_dict(data["run"])
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+@dataclass
+class LoopState:
+    """Counters that a checkpoint restores."""
+
+    step: int = 0
+    episode: int = 0
+    best_return: float | None = None
+    best_step: int | None = None
+    elapsed: float = 0.0
+    last_checkpoint: int = 0
+    last_eval: float | None = None
+
+
+class Trainer:
+    """Builds everything a run needs from a :class:`RunConfig`; nothing is written yet.
+
+    Every invalid input (agent, environment, reward, numbers) raises here, before a run
+    directory exists. Then :meth:`start` (new run) or :meth:`resume`, and :meth:`run`.
+    """
+
+    def __init__(self, config: RunConfig) -> None:
+        self.device = resolve_device(config.device)
+        agent_cls = get_agent(config.agent)
+        self.agent_config = from_dict(
+            agent_cls.config_class, config.agent_config, f"agent {config.agent}"
+        )
+        train = config.train.resolved(None if config.env.env else config.env.robot)
+        self.config = RunConfig(
+            agent=config.agent,
+            agent_config=to_jsonable(self.agent_config),
+            train=train,
+            env=config.env,
+            reward=config.reward,
+            device=config.device,
+        )
+        self.shaper = make_reward_shaper(config.reward)
+        self.env = make_env(config.env)
+        self.eval_env = make_env(config.env)
+        self.obs_dim = self.env.observation_space.shape[0]
+        self.act_dim = self.env.action_space.shape[0]
+        self.scale = ActionScaler(self.env.action_space)
+        torch.manual_seed(train.seed)
+        self.agent = agent_cls(self.obs_dim, self.act_dim, self.agent_config, self.device)
+        self.buffer = ReplayBuffer(train.buffer_size, self.obs_dim, self.act_dim, self.agent.window)
+        self.rng = np.random.default_rng(train.seed)
+        self.state = LoopState()
+        self.run_dir: Path | None = None
+
+    # --- run directory ----------------------------------------------------------------
+    def start(self, run_dir: Path) -> None:
+        """Creates a new run directory (it must not exist or be empty) with config.json."""
+        if run_dir.exists() and (not run_dir.is_dir() or any(run_dir.iterdir())):
+            raise RunDirError(
+                f"{run_dir} already exists and is not empty; choose another --out, "
+                f"or continue that run with --resume {run_dir}"
+            )
+        run_dir.mkdir(parents=True, exist_ok=True)
+        self.run_dir = run_dir
+        self._write_config(extra={"command": sys.argv, "started": time.strftime("%FT%T%z")})
+        self._open_logs()
+
+    def _write_config(self, extra: Mapping[str, Any]) -> None:
+        assert self.run_dir is not None
+        path = self.run_dir / "config.json"
+        previous = read_json(path) if path.exists() else {}
+        data = {
+            **previous,
+            "run": self.config.to_dict(),
+            "gym_id": gym_id(self.config.env),
+            "device": str(self.device),
+            **environment_info(),
+            **extra,
+        }
+        write_json(path, data)
+
+    def _open_logs(self) -> None:
+        assert self.run_dir is not None
+        self.eval_log = CsvLog(self.run_dir / "evaluations.csv", EVAL_COLUMNS)
+        self.train_log = CsvLog(self.run_dir / "train.csv", TRAIN_COLUMNS)
+
+    def resume(self, run_dir: Path) -> None:
+        """Restores the newest checkpoint of ``run_dir``; later log rows are dropped."""
+        tensors, meta = load_checkpoint(run_dir)
+        if meta.get("format") != CHECKPOINT_FORMAT or meta.get("agent") != self.config.agent:
+            raise CheckpointError(f"{run_dir}: checkpoint does not belong to this run config")
+        try:
+            self.agent.load_state_dict(tensors["agent"])
+            self.buffer.load_state_dict(tensors["buffer"])
+            torch.set_rng_state(tensors["torch_rng"])
+            if self.device.type == "cuda" and "cuda_rng" in tensors:
+                torch.cuda.set_rng_state_all(list(tensors["cuda_rng"]))
+            self.rng.bit_generator.state = meta["numpy_rng"]
+            self.state = from_dict(LoopState, meta["loop"], "loop")
+        except (KeyError, ValueError, TypeError, RuntimeError) as exc:
+            raise CheckpointError(f"{run_dir}: checkpoint cannot be restored: {exc!r}") from None
+        self.run_dir = run_dir
+        self._write_config(extra={f"resumed_at_step_{self.state.step}": time.strftime("%FT%T%z")})
+        self._open_logs()
+        self.eval_log.truncate_after(self.state.step)
+        self.train_log.truncate_after(self.state.step)
+
+    def _save_checkpoint(self) -> None:
+        assert self.run_dir is not None
+        tensors: dict[str, Any] = {
+            "agent": self.agent.state_dict(),
+            "buffer": self.buffer.state_dict(),
+            "torch_rng": torch.get_rng_state(),
+        }
+        if self.device.type == "cuda":
+            tensors["cuda_rng"] = torch.cuda.get_rng_state_all()
+        meta = {
+            "format": CHECKPOINT_FORMAT,
+            "agent": self.config.agent,
+            "numpy_rng": self.rng.bit_generator.state,
+            "loop": asdict(self.state),
+        }
+        save_checkpoint(self.run_dir, self.state.step, tensors, meta)
+
+    # --- the loop ---------------------------------------------------------------------
+    def run(self, progress: bool = True) -> list[dict[str, str]]:
+        """Trains until ``train.steps``; returns the rows of ``evaluations.csv``."""
+        if self.run_dir is None:
+            raise RuntimeError("call start(run_dir) or resume(run_dir) before run()")
+        self._t0 = time.perf_counter() - self.state.elapsed
+        with _progress_bar(progress, self.config.train.steps, self.state.step) as bar:
+            self._bar = bar
+            while self.state.step < self.config.train.steps:
+                self._episode()
+        return self.eval_log.rows()
+
+    def _wall_time(self) -> float:
+        return time.perf_counter() - self._t0
+
+    def _episode(self) -> None:
+        cfg, st, buffer = self.config.train, self.state, self.buffer
+        obs, _ = self.env.reset(seed=episode_seed(cfg.seed, TRAIN_STREAM, st.episode))
+        self.shaper.reset()
+        buffer.start_episode(obs)
+        window = ObsWindow(self.agent.window, self.obs_dim)
+        window.reset(obs)
+        ids: list[int] = []  # buffer id of each transition of this episode
+        totals: dict[str, float] = {"return": 0.0, "env_return": 0.0}
+        t_start, done = time.perf_counter(), False
+        while not done and st.step < cfg.steps:
+            if st.step < cfg.start_steps:
+                action = self.rng.uniform(-1.0, 1.0, self.act_dim)
+            else:
+                noise = self.rng.normal(0.0, cfg.expl_noise, self.act_dim)
+                action = np.clip(self.agent.act(window.value) + noise, -1.0, 1.0)
+            next_obs, env_reward, terminated, truncated, info = self.env.step(self.scale(action))
+            shaped = self.shaper.step(float(env_reward), info)
+            terminated = bool(terminated) or shaped.terminate
+            done = terminated or bool(truncated)
+            ids.append(buffer.add(action, shaped.reward, next_obs, terminated, bool(truncated)))
+            window.push(next_obs)
+            st.step += 1
+            totals["return"] += shaped.reward + self._correct(ids, shaped.corrections)
+            totals["env_return"] += float(env_reward)
+            _add_terms(totals, shaped.terms, info)
+            if done:
+                totals["return"] += self._correct(ids, self.shaper.end_episode())
+                self._end_episode(len(ids), totals, time.perf_counter() - t_start)
+            if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
+                self._evaluate()
+            if done and st.step - st.last_checkpoint >= cfg.checkpoint_every:
+                st.last_checkpoint = st.step
+                st.elapsed = self._wall_time()
+                self._save_checkpoint()
+            if st.step % 200 == 0:
+                self._bar(st.step, st.last_eval)
+
+    def _correct(self, ids: list[int], corrections: tuple[np.ndarray, np.ndarray]) -> float:
+        """Applies shaper corrections (episode step indices → buffer ids); returns their sum."""
+        steps, deltas = corrections
+        if len(steps) == 0:
+            return 0.0
+        self.buffer.add_to_rewards(np.asarray(ids, np.int64)[np.asarray(steps)], deltas)
+        return float(np.sum(deltas))
+
+    def _end_episode(self, length: int, totals: dict[str, float], seconds: float) -> None:
+        cfg, st = self.config.train, self.state
+        updates, metrics = 0, {}
+        if st.step >= cfg.start_steps and len(self.buffer) >= cfg.batch_size:
+            updates, metrics = length, self._train(length)
+        st.episode += 1
+        self.train_log.append(
+            {
+                "step": st.step,
+                "episode": st.episode,
+                "length": length,
+                "updates": updates,
+                **totals,
+                **metrics,
+                "steps_per_s": length / max(seconds, 1e-9),
+                "wall_time": self._wall_time(),
+            }
+        )
+
+    def _train(self, updates: int) -> dict[str, float]:
+        """``updates`` agent updates on freshly sampled batches; mean metrics (one sync)."""
+        batch_size, device = self.config.train.batch_size, self.device
+        sums: dict[str, torch.Tensor] = {}
+        counts: dict[str, int] = {}
+        for first in range(0, updates, UPDATE_CHUNK):
+            n = min(UPDATE_CHUNK, updates - first)
+            arrays = self.buffer.sample(n * batch_size, self.rng)
+            tensors = {
+                k: torch.from_numpy(np.ascontiguousarray(v, np.float32)).to(
+                    device, non_blocking=True
+                )
+                for k, v in arrays.items()
+            }
+            for j in range(n):
+                part = slice(j * batch_size, (j + 1) * batch_size)
+                for key, value in self.agent.update(
+                    Batch(**{k: v[part] for k, v in tensors.items()})
+                ).items():
+                    sums[key] = sums[key] + value if key in sums else value
+                    counts[key] = counts.get(key, 0) + 1
+        return {key: float((sums[key] / counts[key]).item()) for key in sums}
+
+    def _evaluate(self) -> None:
+        cfg, st = self.config.train, self.state
+        result = evaluate(self.agent, self.eval_env, cfg.eval_episodes, cfg.seed)
+        self.eval_log.append(
+            {
+                "step": st.step,
+                "mean_return": result.mean_return,
+                "std_return": result.std_return,
+                "mean_length": result.mean_length,
+                "min_return": float(result.returns.min()),
+                "max_return": float(result.returns.max()),
+                "wall_time": self._wall_time(),
+            }
+        )
+        st.last_eval = result.mean_return
+        if st.best_return is None or result.mean_return > st.best_return:
+            st.best_return, st.best_step = result.mean_return, st.step
+            save_best_policy(
+                self.run_dir, self.config.agent, self.agent, st.step, result.mean_return
+            )
+        self._bar(st.step, st.last_eval)
+
+
+def save_best_policy(
+    run_dir: Path | None, agent_name: str, agent: Any, step: int, ret: float
+) -> None:
+    """``best_policy.pt`` (agent state) and ``best_policy.json`` (where it came from)."""
+    assert run_dir is not None
+    save_tensors(run_dir / "best_policy.pt", {"agent": agent.state_dict()})
+    write_json(
+        run_dir / "best_policy.json", {"agent": agent_name, "step": step, "mean_return": ret}
+    )
+
+
+def load_policy(run_dir: Path, which: str) -> tuple[dict[str, Any], int]:
+    """Agent state of the ``best`` policy or the ``last`` checkpoint, and its step."""
+    if which == "best":
+        info = read_json(run_dir / "best_policy.json")
+        return load_tensors(run_dir / "best_policy.pt")["agent"], int(info["step"])
+    if which == "last":
+        tensors, meta = load_checkpoint(run_dir)
+        return tensors["agent"], int(meta["step"])
+    raise ValueError(f"policy must be 'best' or 'last', got {which!r}")
+
+
+def _add_terms(
+    totals: dict[str, float], terms: Mapping[str, float], info: Mapping[str, Any]
+) -> None:
+    """Per-episode totals of the shaper's terms and of the env's ``reward_<term>`` infos."""
+    for name, value in terms.items():
+        totals[f"term_{name}"] = totals.get(f"term_{name}", 0.0) + float(value)
+    for key, value in info.items():
+        if key.startswith("reward_") and np.ndim(value) == 0:
+            with contextlib.suppress(TypeError, ValueError):
+                totals[f"env_{key}"] = totals.get(f"env_{key}", 0.0) + float(value)
+
+
+@contextlib.contextmanager
+def _progress_bar(enabled: bool, total: int, done: int) -> Iterator[Any]:
+    """Yields ``update(step, last_eval)``; a rich bar with steps/s, ETA and the last eval."""
+    if not enabled:
+        yield lambda step, last_eval: None
+        return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        ProgressColumn,
+        TextColumn,
+        TimeRemainingColumn,
+    )
+    from rich.text import Text
+
+    class RateColumn(ProgressColumn):
+        def render(self, task: Any) -> Text:
+            speed = task.speed
+            return Text(f"{speed:,.0f} steps/s" if speed else "… steps/s")
+
+    columns = (
+        TextColumn("training"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        RateColumn(),
+        TimeRemainingColumn(),
+        TextColumn("last eval: {task.fields[last_eval]}"),
+    )
+    with Progress(*columns, transient=False) as bar:
+        task = bar.add_task("train", total=total, completed=done, last_eval="—")
+
+        def update(step: int, last_eval: float | None) -> None:
+            text = "—" if last_eval is None or math.isnan(last_eval) else f"{last_eval:.1f}"
+            bar.update(task, completed=step, last_eval=text)
+
+        yield update
