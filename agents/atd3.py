@@ -68,7 +68,7 @@ def atd3_actor_loss(q1_pi: torch.Tensor, q2_pi: torch.Tensor) -> torch.Tensor:
 
 
 class ATD3:
-    """ATD3 agent on single observations (window T = 1)."""
+    """ATD3: TD3 with adversarial critics (−β·MSE(Q1, Q2)) and a mean-Q actor; MLPs."""
 
     config_class: ClassVar[type] = ATD3Config
 

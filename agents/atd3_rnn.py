@@ -120,7 +120,7 @@ class GRUCritic(nn.Module):
 
 
 class ATD3RNN:
-    """ATD3_RNN agent on ``(T, obs_dim)`` observation windows."""
+    """ATD3_RNN: ATD3 losses with GRU actor and critics on windows of T observations."""
 
     config_class: ClassVar[type] = ATD3RNNConfig
 

@@ -74,7 +74,7 @@ def td3_actor_loss(q1_pi: torch.Tensor) -> torch.Tensor:
 
 
 class TD3:
-    """TD3 agent on single observations (window T = 1)."""
+    """TD3: twin critics, min target, delayed actor on Q1; 400-300 MLPs."""
 
     config_class: ClassVar[type] = TD3Config
 

@@ -1,0 +1,344 @@
+"""The ``bipedbench`` command line: ``run`` (train), ``eval`` (re-evaluate), ``agents``.
+
+Agent hyper-parameters are flags generated from the chosen agent's config dataclass, e.g.
+``bipedbench run --agent atd3 --beta 0.2 --hidden-sizes 256,256``; ``bipedbench agents NAME``
+lists them. Training-protocol numbers have their own flags (``bipedbench run --help``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+import typing
+from pathlib import Path
+from typing import Annotated, Any
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from bipedbench.agents import BUILTIN_AGENTS, agent_registry, get_agent
+from bipedbench.training.config import (
+    ConfigError,
+    EnvConfig,
+    RunConfig,
+    TrainConfig,
+    field_docs,
+    from_dict,
+    to_jsonable,
+    with_overrides,
+)
+
+app = typer.Typer(
+    help="bipedbench: biped walking with gait principles and adversarial critics.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+console = Console()
+_TRAIN = TrainConfig()
+
+
+def _fail(message: str, code: int = 1) -> typer.Exit:
+    typer.echo(f"error: {message}", err=True)
+    return typer.Exit(code)
+
+
+def _given(ctx: typer.Context, param: str) -> bool:
+    """Whether ``param`` was typed on the command line (not a default)."""
+    source = ctx.get_parameter_source(param)
+    return source is not None and source.name == "COMMANDLINE"
+
+
+def _set_threads(threads: int | None) -> None:
+    if threads is not None:
+        if threads <= 0:
+            raise ConfigError(f"--threads must be positive, got {threads}")
+        import torch
+
+        torch.set_num_threads(threads)
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def _type_name(tp: Any) -> str:
+    if typing.get_origin(tp) is tuple:
+        return f"{typing.get_args(tp)[0].__name__},…"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _show(value: Any) -> str:
+    return ",".join(map(str, value)) if isinstance(value, (tuple, list)) else str(value)
+
+
+def _agent_fields(cls: type) -> list[tuple[str, str, Any, str]]:
+    """(flag, type, default, doc) for every field of an agent's config dataclass."""
+    config_cls = cls.config_class
+    hints, docs, defaults = typing.get_type_hints(config_cls), field_docs(config_cls), config_cls()
+    return [
+        (_flag(f.name), _type_name(hints[f.name]), getattr(defaults, f.name), docs.get(f.name, ""))
+        for f in dataclasses.fields(config_cls)
+    ]
+
+
+def _agent_flags_epilog() -> str:
+    lines = ["Agent hyper-parameters (flags from the agent's config, `bipedbench agents NAME`):"]
+    for name, cls in BUILTIN_AGENTS.items():
+        flags = ", ".join(f"{flag} {_show(default)}" for flag, _, default, _ in _agent_fields(cls))
+        lines.append(f"{name}: {flags}")
+    return "\n\n".join(lines)
+
+
+def parse_agent_flags(args: list[str], agent: str) -> dict[str, str]:
+    """``--name VALUE`` / ``--name=VALUE`` pairs from the leftover arguments, checked against
+    agent ``agent``'s config fields (values are converted later, by field type)."""
+    cls = get_agent(agent)
+    fields = {f.name for f in dataclasses.fields(cls.config_class)}
+    known = ", ".join(_flag(f) for f in sorted(fields))
+    out: dict[str, str] = {}
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        if not arg.startswith("--") or len(arg) == 2:
+            raise ConfigError(f"unexpected argument {arg!r}")
+        name, eq, value = arg[2:].partition("=")
+        if not eq:
+            if i + 1 >= len(args):
+                raise ConfigError(f"option {arg} needs a value")
+            value, i = args[i + 1], i + 1
+        key = name.replace("-", "_")
+        if key not in fields:
+            raise ConfigError(
+                f"no such option: --{name} (not a `run` option, nor a hyper-parameter of agent "
+                f"{agent!r}, which has: {known})"
+            )
+        out[key] = value
+        i += 1
+    return out
+
+
+@app.command()
+def agents(
+    name: Annotated[str | None, typer.Argument(help="Show this agent's hyper-parameters.")] = None,
+) -> None:
+    """List the registered agents (built-in and from the `bipedbench.agents` entry points)."""
+    try:
+        registry = agent_registry()
+        if name is not None:
+            cls = get_agent(name)
+    except ValueError as exc:
+        raise _fail(str(exc)) from None
+    if name is None:
+        table = Table("agent", "class", "description")
+        for agent in registry.names():
+            cls = registry.get(agent)
+            summary = (cls.__doc__ or "").strip().splitlines()
+            where = f"{cls.__module__}.{cls.__qualname__}"
+            table.add_row(agent, where, summary[0] if summary else "")
+        console.print(table)
+        return
+    table = Table("flag", "type", "default", "meaning", title=f"{name} hyper-parameters")
+    for flag, type_name, default, doc in _agent_fields(cls):
+        table.add_row(flag, type_name, _show(default), doc)
+    console.print(table)
+
+
+@app.command(
+    context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+    epilog=_agent_flags_epilog(),
+)
+def run(
+    ctx: typer.Context,
+    backend: Annotated[str, typer.Option(help="Simulator: pybullet or mujoco.")] = "pybullet",
+    robot: Annotated[str, typer.Option(help="Robot: walker2d or atlas.")] = "walker2d",
+    env: Annotated[
+        str | None,
+        typer.Option(help="Any Gymnasium id with Box spaces, instead of --backend/--robot."),
+    ] = None,
+    agent: Annotated[str, typer.Option(help="A registered agent (`bipedbench agents`).")] = (
+        "atd3_rnn"
+    ),
+    seed: Annotated[int, typer.Option(help="Random seed.")] = _TRAIN.seed,
+    steps: Annotated[
+        int | None,
+        typer.Option(help="Training steps (default: 300000 walker2d / --env, 1000000 atlas)."),
+    ] = None,
+    reward: Annotated[str, typer.Option(help="Training reward spec.")] = "default",
+    out: Annotated[
+        Path | None,
+        typer.Option(help="New run directory (default: runs/AGENT-ENV-sSEED-TIME)."),
+    ] = None,
+    start_steps: Annotated[int, typer.Option(help="Random-action steps first.")] = (
+        _TRAIN.start_steps
+    ),
+    expl_noise: Annotated[
+        float | None,
+        typer.Option(help="Exploration noise σ (default: 0.1 walker2d / --env, 0.2 atlas)."),
+    ] = None,
+    eval_every: Annotated[int, typer.Option(help="Evaluate every N steps.")] = _TRAIN.eval_every,
+    eval_episodes: Annotated[int, typer.Option(help="Episodes per evaluation.")] = (
+        _TRAIN.eval_episodes
+    ),
+    batch_size: Annotated[int, typer.Option(help="Minibatch size.")] = _TRAIN.batch_size,
+    buffer_size: Annotated[int, typer.Option(help="Replay buffer slots.")] = _TRAIN.buffer_size,
+    checkpoint_every: Annotated[
+        int | None, typer.Option(help="Checkpoint every N steps (default: --eval-every).")
+    ] = None,
+    device: Annotated[str, typer.Option(help="auto (cuda if available), cpu, cuda[:N].")] = "auto",
+    resume: Annotated[
+        Path | None,
+        typer.Option(help="Continue the run in this directory from its last checkpoint."),
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    threads: Annotated[
+        int | None,
+        typer.Option(help="Torch CPU threads (default: torch's; use 1 on a busy machine)."),
+    ] = None,
+) -> None:
+    """Train an agent (default: the paper's Walker2d run on PyBullet).
+
+    Agent hyper-parameters are extra flags, e.g. `--actor-lr 3e-4` (listed below). The run
+    directory gets config.json, evaluations.csv, train.csv, checkpoints/ and best_policy.*.
+    """
+    from bipedbench.training.loop import Trainer, read_run_config
+
+    try:
+        _set_threads(threads)
+        if resume is not None:
+            allowed = {"resume", "steps", "device", "progress", "threads"}
+            given = [_flag(p) for p in ctx.params if p not in allowed and _given(ctx, p)]
+            if given or ctx.args:
+                raise ConfigError(
+                    "--resume continues a run with its saved config.json; only --steps, --device, "
+                    f"--threads and --[no-]progress may be given, not {', '.join(given + ctx.args)}"
+                )
+            config = read_run_config(resume)
+            if steps is not None:
+                config.train.steps = steps
+            if _given(ctx, "device"):
+                config.device = device
+            trainer = Trainer(config)
+            trainer.resume(resume)
+            run_dir = resume
+            if trainer.state.step >= trainer.config.train.steps:
+                typer.echo(f"{resume} has finished its {trainer.config.train.steps} steps.")
+                return
+            typer.echo(f"Resuming {resume} at step {trainer.state.step}.")
+        else:
+            if env is not None and (_given(ctx, "backend") or _given(ctx, "robot")):
+                raise ConfigError("--env replaces --backend/--robot: give one or the other")
+            env_config = EnvConfig(None, None, env) if env else EnvConfig(backend, robot, None)
+            agent_cls = get_agent(agent)
+            overrides = parse_agent_flags(list(ctx.args), agent)
+            agent_config = with_overrides(agent_cls.config_class(), overrides, f"agent {agent}")
+            train = TrainConfig(
+                steps=steps,
+                start_steps=start_steps,
+                expl_noise=expl_noise,
+                eval_every=eval_every,
+                eval_episodes=eval_episodes,
+                batch_size=batch_size,
+                buffer_size=buffer_size,
+                checkpoint_every=checkpoint_every,
+                seed=seed,
+            )
+            config = RunConfig(agent, to_jsonable(agent_config), train, env_config, reward, device)
+            trainer = Trainer(config)
+            stamp = time.strftime("%Y%m%d-%H%M%S")
+            run_dir = out or Path("runs") / f"{agent}-{env_config.tag()}-s{seed}-{stamp}"
+            trainer.start(run_dir)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+
+    try:
+        trainer.run(progress=progress)
+    except KeyboardInterrupt:
+        raise _fail(
+            f"interrupted at step {trainer.state.step}; continue with "
+            f"`bipedbench run --resume {run_dir}`",
+            130,
+        ) from None
+    st = trainer.state
+    typer.echo(
+        f"Done: {st.step} steps in {run_dir}; best evaluation {st.best_return:.2f} "
+        f"at step {st.best_step}."
+    )
+
+
+@app.command("eval")
+def eval_(
+    run_dir: Annotated[Path, typer.Argument(help="A run directory written by `bipedbench run`.")],
+    backend: Annotated[
+        str | None, typer.Option(help="Evaluate on this simulator instead (default: the run's).")
+    ] = None,
+    robot: Annotated[str | None, typer.Option(help="Robot (default: the run's).")] = None,
+    env: Annotated[str | None, typer.Option(help="A Gymnasium id instead.")] = None,
+    episodes: Annotated[int, typer.Option(help="Evaluation episodes.")] = 10,
+    policy: Annotated[str, typer.Option(help="best (best_policy.pt) or last (checkpoint).")] = (
+        "best"
+    ),
+    seed: Annotated[int | None, typer.Option(help="Seed (default: the run's).")] = None,
+    device: Annotated[str, typer.Option(help="auto, cpu, cuda[:N].")] = "auto",
+    as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
+    threads: Annotated[int | None, typer.Option(help="Torch CPU threads.")] = None,
+) -> None:
+    """Re-evaluate a saved policy (deterministic, test reward r^d), e.g. on the other backend."""
+    from bipedbench.training.environment import gym_id, make_env
+    from bipedbench.training.evaluation import evaluate
+    from bipedbench.training.loop import load_policy, read_run_config, resolve_device
+
+    try:
+        _set_threads(threads)
+        if episodes <= 0:
+            raise ConfigError(f"--episodes must be positive, got {episodes}")
+        config = read_run_config(run_dir)
+        env_config = config.env
+        if env is not None:
+            env_config = EnvConfig(None, None, env)
+        elif backend is not None or robot is not None:
+            if config.env.env and robot is None:
+                raise ConfigError(f"the run was trained on --env {config.env.env}; give --robot")
+            env_config = EnvConfig(backend or config.env.backend, robot or config.env.robot, None)
+        agent_cls = get_agent(config.agent)
+        agent_config = from_dict(agent_cls.config_class, config.agent_config, "agent_config")
+        environment = make_env(env_config)
+        obs_dim = environment.observation_space.shape[0]
+        act_dim = environment.action_space.shape[0]
+        agent = agent_cls(obs_dim, act_dim, agent_config, resolve_device(device))
+        state, step = load_policy(run_dir, policy)
+        try:
+            agent.load_state_dict(state)
+        except (KeyError, RuntimeError, ValueError) as exc:
+            raise ConfigError(
+                f"the saved policy does not fit {gym_id(env_config)} "
+                f"(obs {obs_dim}, act {act_dim}): {exc}"
+            ) from None
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    result = evaluate(agent, environment, episodes, config.train.seed if seed is None else seed)
+    summary = {
+        "run_dir": str(run_dir),
+        "env": gym_id(env_config),
+        "policy": policy,
+        "policy_step": step,
+        "episodes": episodes,
+        "mean_return": result.mean_return,
+        "std_return": result.std_return,
+        "mean_length": result.mean_length,
+        "returns": result.returns.tolist(),
+    }
+    if as_json:
+        typer.echo(json.dumps(summary))
+        return
+    typer.echo(
+        f"{summary['env']}: {policy} policy (step {step}), {episodes} episodes: "
+        f"return {result.mean_return:.2f} ± {result.std_return:.2f}, "
+        f"length {result.mean_length:.1f}"
+    )
+
+
+if __name__ == "__main__":
+    app()
