@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from bipedbench.rewards.shaping import DefaultReward, ShapedStep
-from bipedbench.training import EnvConfig, RunConfig, Trainer, TrainConfig
+from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
 from bipedbench.training.checkpoint import CheckpointError, load_checkpoint
 from bipedbench.training.rewards import make_reward_shaper
 
