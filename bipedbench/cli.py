@@ -221,11 +221,11 @@ def run(
             if _given(ctx, "device"):
                 config.device = device
             trainer = Trainer(config)
-            trainer.resume(resume)
             run_dir = resume
-            if trainer.state.step >= trainer.config.train.steps:
+            if trainer.finished(resume):
                 typer.echo(f"{resume} has finished its {trainer.config.train.steps} steps.")
                 return
+            trainer.resume(resume)
             typer.echo(f"Resuming {resume} at step {trainer.state.step}.")
         else:
             if env is not None and (_given(ctx, "backend") or _given(ctx, "robot")):

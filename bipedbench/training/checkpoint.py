@@ -12,6 +12,7 @@ Layout of a run directory::
     checkpoints/latest.json  → the newest complete checkpoint
     checkpoints/step_<N>.pt / step_<N>.json
     best_policy.pt / best_policy.json   agent state at the best evaluation
+    summary.json           written when the run has done all its steps
 """
 
 from __future__ import annotations

@@ -6,8 +6,10 @@ reward shaper, store the shaped reward, apply the shaper's corrections to stored
 At the episode's end: the shaper's final corrections, then as many updates as the episode had
 steps (once ``start_steps`` steps are done), one row in ``train.csv``. Every ``eval_every``
 steps (and at the last step) the deterministic policy is evaluated on r^d in a separate env.
-At the first episode end every ``checkpoint_every`` steps the whole state — agent, replay
-buffer, RNG states, counters — is saved, so ``resume`` continues exactly as if never stopped.
+At the first episode end every ``checkpoint_every`` steps (and at the last step if an episode
+ends there) the whole state — agent, replay buffer, RNG states, counters — is saved, so
+``resume`` continues exactly as if never stopped. Checkpoints are only taken at episode ends:
+there the environment is about to be reset from its own seed, so no simulator state is needed.
 """
 
 from __future__ import annotations
@@ -40,7 +42,7 @@ from bipedbench.training.checkpoint import (
     save_tensors,
     write_json,
 )
-from bipedbench.training.config import ConfigError, RunConfig, from_dict, to_jsonable
+from bipedbench.training.config import ConfigError, EnvConfig, RunConfig, from_dict, to_jsonable
 from bipedbench.training.environment import (
     ActionScaler,
     ObsWindow,
@@ -161,17 +163,18 @@ class Trainer:
             agent_cls.config_class, config.agent_config, f"agent {config.agent}"
         )
         train = config.train.resolved(None if config.env.env else config.env.robot)
+        env = EnvConfig(None, None, config.env.env) if config.env.env else config.env
         self.config = RunConfig(
             agent=config.agent,
             agent_config=to_jsonable(self.agent_config),
             train=train,
-            env=config.env,
+            env=env,
             reward=config.reward,
             device=config.device,
         )
         self.shaper = make_reward_shaper(config.reward)
-        self.env = make_env(config.env)
-        self.eval_env = make_env(config.env)
+        self.env = make_env(env)
+        self.eval_env = make_env(env)
         self.obs_dim = self.env.observation_space.shape[0]
         self.act_dim = self.env.action_space.shape[0]
         self.scale = ActionScaler(self.env.action_space)
@@ -213,6 +216,11 @@ class Trainer:
         assert self.run_dir is not None
         self.eval_log = CsvLog(self.run_dir / "evaluations.csv", EVAL_COLUMNS)
         self.train_log = CsvLog(self.run_dir / "train.csv", TRAIN_COLUMNS)
+
+    def finished(self, run_dir: Path) -> bool:
+        """Whether ``run_dir`` already completed at least this config's number of steps."""
+        summary = run_dir / "summary.json"
+        return summary.is_file() and read_json(summary).get("steps", 0) >= self.config.train.steps
 
     def resume(self, run_dir: Path) -> None:
         """Restores the newest checkpoint of ``run_dir``; later log rows are dropped."""
@@ -262,6 +270,9 @@ class Trainer:
             self._bar = bar
             while self.state.step < self.config.train.steps:
                 self._episode()
+        st = self.state
+        summary = {"steps": st.step, "best_return": st.best_return, "best_step": st.best_step}
+        write_json(self.run_dir / "summary.json", {**summary, "wall_time": self._wall_time()})
         return self.eval_log.rows()
 
     def _wall_time(self) -> float:
@@ -298,7 +309,8 @@ class Trainer:
                 self._end_episode(len(ids), totals, time.perf_counter() - t_start)
             if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
                 self._evaluate()
-            if done and st.step - st.last_checkpoint >= cfg.checkpoint_every:
+            due = st.step - st.last_checkpoint >= cfg.checkpoint_every or st.step == cfg.steps
+            if done and due:
                 st.last_checkpoint = st.step
                 st.elapsed = self._wall_time()
                 self._save_checkpoint()
