@@ -306,7 +306,7 @@ class Trainer:
             _add_terms(totals, shaped.terms, info)
             if done:
                 totals["return"] += self._correct(ids, self.shaper.end_episode())
-                self._end_episode(len(ids), totals, time.perf_counter() - t_start)
+                self._end_episode(len(ids), totals, t_start)
             if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
                 self._evaluate()
             due = st.step - st.last_checkpoint >= cfg.checkpoint_every or st.step == cfg.steps
@@ -325,7 +325,7 @@ class Trainer:
         self.buffer.add_to_rewards(np.asarray(ids, np.int64)[np.asarray(steps)], deltas)
         return float(np.sum(deltas))
 
-    def _end_episode(self, length: int, totals: dict[str, float], seconds: float) -> None:
+    def _end_episode(self, length: int, totals: dict[str, float], t_start: float) -> None:
         cfg, st = self.config.train, self.state
         updates, metrics = 0, {}
         if st.step >= cfg.start_steps and len(self.buffer) >= cfg.batch_size:
@@ -339,7 +339,8 @@ class Trainer:
                 "updates": updates,
                 **totals,
                 **metrics,
-                "steps_per_s": length / max(seconds, 1e-9),
+                # acting and training together: the rate a whole run progresses at
+                "steps_per_s": length / max(time.perf_counter() - t_start, 1e-9),
                 "wall_time": self._wall_time(),
             }
         )
