@@ -237,6 +237,11 @@ class Trainer:
             self.state = from_dict(LoopState, meta["loop"], "loop")
         except (KeyError, ValueError, TypeError, RuntimeError) as exc:
             raise CheckpointError(f"{run_dir}: checkpoint cannot be restored: {exc!r}") from None
+        if self.config.train.steps < self.state.step:
+            raise ConfigError(
+                f"{run_dir} is at step {self.state.step}; --steps {self.config.train.steps} "
+                "would go back in time"
+            )
         self.run_dir = run_dir
         self._write_config(extra={f"resumed_at_step_{self.state.step}": time.strftime("%FT%T%z")})
         self._open_logs()
