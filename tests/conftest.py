@@ -1,4 +1,4 @@
-"""Shared fixtures: real simulators, no mocks."""
+"""Shared fixtures: real simulators, no mocks; one torch thread (CI has 2 cores, often shared)."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import pytest
+import torch
 
 import bipedbench
 
@@ -27,3 +28,8 @@ def make_env():
     yield _make
     for env in envs:
         env.close()
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _one_thread() -> None:
+    torch.set_num_threads(1)
