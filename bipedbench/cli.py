@@ -26,7 +26,6 @@ from bipedbench.training.config import (
     RunConfig,
     TrainConfig,
     field_docs,
-    from_dict,
     to_jsonable,
     with_overrides,
 )
@@ -288,8 +287,8 @@ def eval_(
 ) -> None:
     """Re-evaluate a saved policy (deterministic, test reward r^d), e.g. on the other backend."""
     from bipedbench.training.environment import gym_id, make_env
-    from bipedbench.training.evaluation import evaluate
-    from bipedbench.training.loop import load_policy, read_run_config, resolve_device
+    from bipedbench.training.evaluation import evaluate, restore_agent
+    from bipedbench.training.loop import read_run_config
 
     try:
         _set_threads(threads)
@@ -303,20 +302,8 @@ def eval_(
             if config.env.env and robot is None:
                 raise ConfigError(f"the run was trained on --env {config.env.env}; give --robot")
             env_config = EnvConfig(backend or config.env.backend, robot or config.env.robot, None)
-        agent_cls = get_agent(config.agent)
-        agent_config = from_dict(agent_cls.config_class, config.agent_config, "agent_config")
         environment = make_env(env_config)
-        obs_dim = environment.observation_space.shape[0]
-        act_dim = environment.action_space.shape[0]
-        agent = agent_cls(obs_dim, act_dim, agent_config, resolve_device(device))
-        state, step = load_policy(run_dir, policy)
-        try:
-            agent.load_state_dict(state)
-        except (KeyError, RuntimeError, ValueError) as exc:
-            raise ConfigError(
-                f"the saved policy does not fit {gym_id(env_config)} "
-                f"(obs {obs_dim}, act {act_dim}): {exc}"
-            ) from None
+        agent, step = restore_agent(run_dir, environment, policy, device)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     result = evaluate(agent, environment, episodes, config.train.seed if seed is None else seed)

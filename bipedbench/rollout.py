@@ -88,27 +88,19 @@ def make_policy(name: str, seed: int = 0) -> Policy:
     return builtin[name]()
 
 
-def load_policy(path: str | Path, env: gym.Env) -> Policy:
-    """The trained policy of a run directory or checkpoint, acting on ``env``.
+def load_policy(path: str | Path, env: gym.Env, which: str = "best") -> Policy:
+    """The trained policy (``best`` or ``last``) of a run directory, acting on ``env``.
 
-    Delegates to ``bipedbench.agents.load_policy(path, env)``; raises ``RuntimeError`` while
-    the agents package provides no loader, ``FileNotFoundError`` for a missing path.
+    Raises ``FileNotFoundError`` for a missing path, ``ValueError`` for a directory that
+    is not a usable run (its messages name the problem).
     """
+    from bipedbench.training.evaluation import AgentPolicy, restore_agent
+
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"no run directory or checkpoint at {p}")
-    try:
-        from bipedbench import agents
-    except ImportError:  # pragma: no cover - the package is part of the distribution
-        agents = None  # type: ignore[assignment]
-    loader = getattr(agents, "load_policy", None)
-    if loader is None:
-        raise RuntimeError(
-            "loading trained policies needs bipedbench.agents "
-            "(bipedbench.agents.load_policy(path, env) is not available yet); "
-            "use --policy random|zero|hold meanwhile"
-        )
-    return loader(p, env)
+    agent, _ = restore_agent(p, env, which)
+    return AgentPolicy(agent, env)
 
 
 @dataclass

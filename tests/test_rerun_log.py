@@ -158,9 +158,8 @@ def test_load_policy_errors_clearly(tmp_path):
     try:
         with pytest.raises(FileNotFoundError, match="no run directory"):
             load_policy(tmp_path / "missing", env)
-        if not hasattr(importlib.import_module("bipedbench.agents"), "load_policy"):
-            with pytest.raises(RuntimeError, match=r"needs bipedbench\.agents"):
-                load_policy(tmp_path, env)
+        with pytest.raises(ValueError, match="not a bipedbench run directory"):
+            load_policy(tmp_path, env)
     finally:
         env.close()
 

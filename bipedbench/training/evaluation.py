@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -49,3 +50,53 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, seed: int) -> EvalResult
             lengths[i] += 1
             done = terminated or truncated
     return EvalResult(returns, lengths)
+
+
+def restore_agent(
+    run_dir: Path, env: gym.Env, which: str = "best", device: str = "cpu"
+) -> tuple[Agent, int]:
+    """The agent of a run directory with its ``best`` or ``last`` policy, sized for ``env``.
+
+    Returns the agent and the training step the policy comes from. A policy that does not
+    fit ``env`` (other observation or action size) raises ``ConfigError``.
+    """
+    from bipedbench.agents import get_agent
+    from bipedbench.training.config import ConfigError, from_dict
+    from bipedbench.training.loop import load_policy, read_run_config, resolve_device
+
+    config = read_run_config(run_dir)
+    agent_cls = get_agent(config.agent)
+    agent_config = from_dict(agent_cls.config_class, config.agent_config, "agent_config")
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    agent = agent_cls(obs_dim, act_dim, agent_config, resolve_device(device))
+    state, step = load_policy(run_dir, which)
+    try:
+        agent.load_state_dict(state)
+    except (KeyError, RuntimeError, ValueError) as exc:
+        raise ConfigError(
+            f"the saved policy does not fit {env.spec.id if env.spec else env} "
+            f"(obs {obs_dim}, act {act_dim}): {exc}"
+        ) from None
+    return agent, step
+
+
+class AgentPolicy:
+    """A trained agent as an observation → action policy, keeping its observation window.
+
+    Call :meth:`reset` before each episode; the first call after it fills the window with
+    copies of the episode's first observation, as in training and evaluation.
+    """
+
+    def __init__(self, agent: Agent, env: gym.Env) -> None:
+        self.agent = agent
+        self._scale = ActionScaler(env.action_space)
+        self._window = ObsWindow(agent.window, env.observation_space.shape[0])
+        self._fresh = True
+
+    def reset(self) -> None:
+        self._fresh = True
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        window = self._window.reset(obs) if self._fresh else self._window.push(obs)
+        self._fresh = False
+        return self._scale(self.agent.act(window))

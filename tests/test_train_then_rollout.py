@@ -1,0 +1,39 @@
+"""A user's path end to end: train briefly, re-evaluate and log the policy on the other backend."""
+
+from __future__ import annotations
+
+import json
+
+from typer.testing import CliRunner
+
+from bipedbench.cli import app
+from tests.test_rerun_log import read_rrd
+
+
+def test_train_eval_and_rollout_on_the_other_backend(tmp_path):
+    runner = CliRunner()
+    run_dir = tmp_path / "run"
+    result = runner.invoke(
+        app,
+        [
+            "run", "--backend", "mujoco", "--robot", "walker2d", "--agent", "atd3_rnn",
+            "--steps", "400", "--start-steps", "200", "--eval-every", "200",
+            "--eval-episodes", "1", "--no-progress", "--out", str(run_dir),
+            "--actor-gru", "16", "--actor-hidden", "16", "--critic-gru", "16",
+            "--critic-action", "8", "--critic-hidden", "16",
+        ],
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    result = runner.invoke(app, ["eval", str(run_dir), "--backend", "pybullet", "--json"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads(result.output.strip().splitlines()[-1])
+    assert summary["env"] == "bipedbench/Walker2d-pybullet-v0" and summary["episodes"] == 10
+    rrd = tmp_path / "walk.rrd"
+    result = runner.invoke(
+        app,
+        ["rollout", str(run_dir), "--backend", "pybullet", "--rrd", str(rrd), "--max-steps", "30"],
+    )
+    assert result.exit_code == 0, result.output
+    (recording,) = read_rrd(rrd)
+    steps = recording["world/robot/torso"]["step"]
+    assert steps[0] == 0 and len(steps) >= 2
