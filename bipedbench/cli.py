@@ -188,6 +188,9 @@ def run(
         int | None, typer.Option(help="Checkpoint every N steps (default: --eval-every).")
     ] = None,
     device: Annotated[str, typer.Option(help="auto (cuda if available), cpu, cuda[:N].")] = "auto",
+    log_rerun: Annotated[
+        bool, typer.Option(help="Log each new best policy's evaluation episode to rerun/.")
+    ] = False,
     resume: Annotated[
         Path | None,
         typer.Option(help="Continue the run in this directory from its last checkpoint."),
@@ -244,6 +247,7 @@ def run(
                 buffer_size=buffer_size,
                 checkpoint_every=checkpoint_every,
                 seed=seed,
+                log_rerun=log_rerun,
             )
             config = RunConfig(agent, to_jsonable(agent_config), train, env_config, reward, device)
             trainer = Trainer(config)

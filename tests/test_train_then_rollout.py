@@ -1,4 +1,5 @@
-"""A user's path end to end: train briefly, re-evaluate and log the policy on the other backend."""
+"""A user's path end to end: train briefly (logging the best policy to rerun), then
+re-evaluate and log the policy on the other backend."""
 
 from __future__ import annotations
 
@@ -20,10 +21,15 @@ def test_train_eval_and_rollout_on_the_other_backend(tmp_path):
             "--steps", "400", "--start-steps", "200", "--eval-every", "200",
             "--eval-episodes", "1", "--no-progress", "--out", str(run_dir),
             "--actor-gru", "16", "--actor-hidden", "16", "--critic-gru", "16",
-            "--critic-action", "8", "--critic-hidden", "16",
+            "--critic-action", "8", "--critic-hidden", "16", "--log-rerun",
         ],
     )  # fmt: skip
     assert result.exit_code == 0, result.output
+    best = json.loads((run_dir / "best_policy.json").read_text())
+    logged = sorted(p.name for p in (run_dir / "rerun").glob("*.rrd"))
+    assert f"best_step{best['step']}.rrd" in logged
+    (episode,) = read_rrd(run_dir / "rerun" / f"best_step{best['step']}.rrd")
+    assert episode["world/robot/torso"]["step"][0] == 0
     result = runner.invoke(app, ["eval", str(run_dir), "--backend", "pybullet", "--json"])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output.strip().splitlines()[-1])

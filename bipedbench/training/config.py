@@ -47,6 +47,9 @@ class TrainConfig:
     (default: ``eval_every``)."""
     seed: int = 0
     """Seeds torch, the exploration/sampling generator and every environment reset."""
+    log_rerun: bool = False
+    """Log the first evaluation episode of every new best policy to ``rerun/best_step<N>.rrd``
+    in the run directory (bipedbench envs only)."""
 
     def resolved(self, robot: str | None) -> TrainConfig:
         """A copy with the paper's per-robot values filled in and every value checked."""

@@ -175,6 +175,8 @@ class Trainer:
         self.shaper = make_reward_shaper(config.reward)
         self.env = make_env(env)
         self.eval_env = make_env(env)
+        if config.train.log_rerun and not hasattr(self.eval_env.unwrapped, "robot"):
+            raise ConfigError("--log-rerun needs a bipedbench env (--backend/--robot), not --env")
         self.obs_dim = self.env.observation_space.shape[0]
         self.act_dim = self.env.action_space.shape[0]
         self.scale = ActionScaler(self.env.action_space)
@@ -393,7 +395,23 @@ class Trainer:
             save_best_policy(
                 self.run_dir, self.config.agent, self.agent, st.step, result.mean_return
             )
+            if cfg.log_rerun and self.run_dir is not None:
+                self._log_rerun(st.step)
         self._bar(st.step, st.last_eval)
+
+    def _log_rerun(self, step: int) -> None:
+        """One rerun recording of the best policy's first evaluation episode."""
+        from bipedbench.rerun_log import log_rollout
+        from bipedbench.training.evaluation import EVAL_STREAM, AgentPolicy
+
+        (self.run_dir / "rerun").mkdir(exist_ok=True)
+        log_rollout(
+            self.eval_env,
+            AgentPolicy(self.agent, self.eval_env),
+            self.run_dir / "rerun" / f"best_step{step}.rrd",
+            seed=episode_seed(self.config.train.seed, EVAL_STREAM, 0),
+            policy_name=f"{self.config.agent} best @ step {step}",
+        )
 
 
 def save_best_policy(
