@@ -28,9 +28,11 @@ ROBOTS: Registry[RobotSpec] = Registry("robot")
 
 
 def _register_builtin() -> None:
+    from bipedbench.robots.atlas import ATLAS, ATLAS_TASK
     from bipedbench.robots.walker2d import WALKER2D, WALKER2D_TASK
 
     ROBOTS.register("walker2d", RobotSpec(WALKER2D, WALKER2D_TASK, "Walker2d"))
+    ROBOTS.register("atlas", RobotSpec(ATLAS, ATLAS_TASK, "Atlas"))
 
 
 _register_builtin()
