@@ -26,3 +26,15 @@ def quat_to_matrix(q: np.ndarray) -> np.ndarray:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
+
+
+def quat_multiply(a, b) -> tuple[float, float, float, float]:
+    """The Hamilton product ``a ⊗ b`` of quaternions (w, x, y, z): rotation b, then a."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return (
+        float(w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2),
+        float(w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2),
+        float(w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2),
+        float(w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2),
+    )

@@ -26,6 +26,8 @@ from typing import Literal
 
 import numpy as np
 
+from bipedbench.geometry import quat_multiply, quat_to_matrix
+
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]  # (w, x, y, z)
 
@@ -181,7 +183,8 @@ class RobotDescription:
         friction: sliding friction coefficient of robot–floor contacts (the combined
             coefficient; each backend sets its own per-geom values to produce it).
         self_collision: whether robot bodies collide with each other (a body never
-            collides with its ancestors).
+            collides with the bodies of :meth:`collision_excluded`: its ancestors and
+            whatever is rigidly attached to them).
         planar_joint_names: names for the root's (slide x, slide z, hinge y) joints.
         source: where the figures come from.
     """
@@ -254,6 +257,20 @@ class RobotDescription:
             parent = self.body(parent).parent
         return out
 
+    def rigid_link(self, name: str) -> str:
+        """The body that ``name`` moves with: itself if it is the root or has a joint,
+        else the rigid link of its parent (locked joints make one rigid link)."""
+        body = self.body(name)
+        while body.parent is not None and body.joint is None:
+            body = self.body(body.parent)
+        return body.name
+
+    def collision_excluded(self, name: str) -> list[str]:
+        """Bodies that ``name`` never collides with: the other bodies of its own rigid
+        link and every body of the rigid links of its ancestors."""
+        links = {self.rigid_link(name)} | {self.rigid_link(a) for a in self.ancestors(name)}
+        return [b.name for b in self.bodies if b.name != name and self.rigid_link(b.name) in links]
+
     def joint_ranges(self) -> np.ndarray:
         """(6, 2) ranges of the sagittal joints, canonical order, rad."""
         return np.array([self.joint(j).range for j in self.sagittal_joints])
@@ -325,3 +342,146 @@ def quat_from_z_to(direction: np.ndarray) -> Quat:
     q = np.array([w, *axis])
     q /= np.linalg.norm(q)
     return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+
+
+# --- fusing locked bodies ----------------------------------------------------------
+
+
+def _vec(v: np.ndarray) -> Vec3:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _move_geom(geom: Geom, pos: np.ndarray, quat: Quat) -> Geom:
+    """``geom`` expressed in a frame where its body's frame sits at (``pos``, ``quat``)."""
+    rot = quat_to_matrix(quat)
+    if isinstance(geom, Capsule):
+        return Capsule(
+            geom.radius,
+            _vec(pos + rot @ np.asarray(geom.start)),
+            _vec(pos + rot @ np.asarray(geom.end)),
+        )
+    moved = _vec(pos + rot @ np.asarray(geom.pos))
+    if isinstance(geom, Sphere):
+        return Sphere(geom.radius, moved)
+    if isinstance(geom, Box):
+        return Box(geom.half_size, moved, quat_multiply(quat, geom.quat))
+    if isinstance(geom, Cylinder):
+        return Cylinder(geom.radius, geom.length, moved, quat_multiply(quat, geom.quat))
+    raise TypeError(f"unsupported geom {geom!r}")
+
+
+def combine_inertials(parts: list[tuple[Inertial, np.ndarray, Quat]]) -> Inertial:
+    """The exact mass properties of rigidly joined parts.
+
+    Args:
+        parts: (inertial, frame position, frame orientation) of each part, the frames
+            given in the frame of the result.
+    """
+    mass = sum(p[0].mass for p in parts)
+    coms = [pos + quat_to_matrix(q) @ np.asarray(i.com) for i, pos, q in parts]
+    com = sum(i.mass * c for (i, _, _), c in zip(parts, coms, strict=True)) / mass
+    tensor = np.zeros((3, 3))
+    for (inertial, _, q), c in zip(parts, coms, strict=True):
+        rot = quat_to_matrix(q)
+        d = c - com
+        # Rotate into the common frame, then the parallel-axis theorem.
+        tensor += rot @ inertial.tensor() @ rot.T
+        tensor += inertial.mass * (float(d @ d) * np.eye(3) - np.outer(d, d))
+    return Inertial(
+        mass=float(mass),
+        com=_vec(com),
+        inertia=(
+            float(tensor[0, 0]),
+            float(tensor[1, 1]),
+            float(tensor[2, 2]),
+            float(tensor[0, 1]),
+            float(tensor[0, 2]),
+            float(tensor[1, 2]),
+        ),
+    )
+
+
+@dataclass(frozen=True)
+class FusedRobot:
+    """A robot whose locked bodies are merged into their moving ancestors.
+
+    Attributes:
+        robot: the fused description (same joints, actuators and feet names mapped to
+            the fused bodies that hold them).
+        group: original body name → name of the fused body that holds it.
+        offset: original body name → (position, quaternion) of its frame in that
+            fused body's frame.
+    """
+
+    robot: RobotDescription
+    group: dict[str, str]
+    offset: dict[str, tuple[np.ndarray, Quat]]
+
+
+def fuse_locked_bodies(robot: RobotDescription) -> FusedRobot:
+    """Merges every body without a joint into its parent, exactly (rigid attachment).
+
+    The dynamics are unchanged (same total inertia of each rigid group, same collision
+    primitives, same joints); a simulator then carries fewer links. Fused bodies take the
+    name of the group's moving body (the root, or a body with a joint).
+    """
+    group: dict[str, str] = {}
+    offset: dict[str, tuple[np.ndarray, Quat]] = {}
+    members: dict[str, list[str]] = {}
+    for body in robot.bodies:
+        if body.parent is None or body.joint is not None:
+            group[body.name] = body.name
+            offset[body.name] = (np.zeros(3), IDENTITY_QUAT)
+            members[body.name] = [body.name]
+        else:
+            head = group[body.parent]
+            ppos, pquat = offset[body.parent]
+            group[body.name] = head
+            offset[body.name] = (
+                ppos + quat_to_matrix(pquat) @ np.asarray(body.pos),
+                quat_multiply(pquat, body.quat),
+            )
+            members[head].append(body.name)
+    fused = []
+    for body in robot.bodies:
+        if group[body.name] != body.name:
+            continue
+        names = members[body.name]
+        parts = [(robot.body(n).inertial, *offset[n]) for n in names]
+        geoms = tuple(
+            _move_geom(g, *offset[n]) if n != body.name else g
+            for n in names
+            for g in robot.body(n).geoms
+        )
+        if body.parent is None:
+            pos, quat = body.pos, body.quat
+        else:
+            # The frame relative to the fused parent, which may sit further up.
+            ppos, pquat = offset[body.parent]
+            pos = _vec(ppos + quat_to_matrix(pquat) @ np.asarray(body.pos))
+            quat = quat_multiply(pquat, body.quat)
+        fused.append(
+            Body(
+                name=body.name,
+                parent=None if body.parent is None else group[body.parent],
+                pos=pos,
+                quat=quat,
+                inertial=combine_inertials(parts) if len(names) > 1 else body.inertial,
+                geoms=geoms,
+                joint=body.joint,
+            )
+        )
+    fused_robot = RobotDescription(
+        name=robot.name,
+        bodies=tuple(fused),
+        actuators=robot.actuators,
+        sagittal_joints=robot.sagittal_joints,
+        feet=(group[robot.feet[0]], group[robot.feet[1]]),
+        control_dt=robot.control_dt,
+        substeps=robot.substeps,
+        friction=robot.friction,
+        self_collision=robot.self_collision,
+        planar_joint_names=robot.planar_joint_names,
+        source=robot.source,
+    )
+    return FusedRobot(robot=fused_robot, group=group, offset=offset)
