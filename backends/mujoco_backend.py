@@ -98,9 +98,13 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
                 **_geom_attributes(geom),
             )
     if robot.self_collision:
-        for body in robot.bodies:
-            for ancestor in robot.ancestors(body.name):
-                root.contact.add("exclude", body1=elements[ancestor], body2=elements[body.name])
+        excluded = {
+            tuple(sorted((body.name, other)))
+            for body in robot.bodies
+            for other in robot.collision_excluded(body.name)
+        }
+        for name1, name2 in sorted(excluded):
+            root.contact.add("exclude", body1=elements[name1], body2=elements[name2])
     for act in robot.actuators:
         if isinstance(act, TorqueActuator):
             root.actuator.add(
