@@ -5,6 +5,14 @@ continuous y joint (massless intermediate links), so the planar constraint is ex
 in MuJoCo. Inertials come from the description (``URDF_USE_INERTIA_FROM_FILE``), never
 from PyBullet's own estimate from collision shapes. Every element is looked up by name.
 
+Locked bodies (no joint) are fused into the body they move with before the URDF is
+written (:func:`~bipedbench.robots.description.fuse_locked_bodies`, exact mass
+properties computed here): PyBullet's cost grows with the number of links, fixed ones
+included, and its own ``URDF_MERGE_FIXED_LINKS`` gets the merged centre of mass wrong.
+Self-collision then excludes each link's ancestors
+(``URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS``), which is the description's rule
+(:meth:`~bipedbench.robots.description.RobotDescription.collision_excluded`).
+
 Simulator settings (not robot figures), chosen to match Roboschool's ``Walker2DBulletEnv``
 where it set them: 5 solver iterations per physics step, no link damping (PyBullet's
 default 0.04 is switched off), joint damping from the description, the default velocity
@@ -25,7 +33,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import pybullet
 
-from bipedbench.geometry import quat_to_rpy
+from bipedbench.geometry import quat_multiply, quat_to_matrix, quat_to_rpy
 from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
 from bipedbench.robots.description import (
     Box,
@@ -35,6 +43,7 @@ from bipedbench.robots.description import (
     PDActuator,
     RobotDescription,
     Sphere,
+    fuse_locked_bodies,
     quat_from_z_to,
 )
 
@@ -185,9 +194,11 @@ class PyBulletBackend:
                 pybullet.URDF_USE_SELF_COLLISION
                 | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
             )
+        self._fused = fuse_locked_bodies(robot)
+        sim_robot = self._fused.robot
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / f"{robot.name}.urdf"
-            path.write_text(build_urdf(robot))
+            path.write_text(build_urdf(sim_robot))
             self._body = p.loadURDF(str(path), useFixedBase=True, flags=flags)
 
         joint_index: dict[str, int] = {}
@@ -211,8 +222,8 @@ class PyBulletBackend:
                 angularDamping=0.0,
             )
         self._joints = [joint_index[j] for j in robot.sagittal_joints]
-        self._torso = self._link_index[robot.root.name]
-        self._feet = [self._link_index[f] for f in robot.feet]
+        self._torso = self._link_index[sim_robot.root.name]
+        self._feet = [self._link_index[f] for f in sim_robot.feet]
         self._planar = [joint_index[n] for n in robot.planar_joint_names]
 
         self._is_pd = isinstance(robot.actuators[0], PDActuator)
@@ -316,13 +327,19 @@ class PyBulletBackend:
         )
 
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        links = {}
+        for name in {self._fused.group[b.name] for b in self.robot.bodies}:
+            s = self._p.getLinkState(self._body, self._link_index[name], computeForwardKinematics=1)
+            x, y, z, w = s[5]
+            links[name] = (np.array(s[4]), np.array([w, x, y, z]))
         out = {}
         for body in self.robot.bodies:
-            s = self._p.getLinkState(
-                self._body, self._link_index[body.name], computeForwardKinematics=1
+            pos, quat = links[self._fused.group[body.name]]
+            offset_pos, offset_quat = self._fused.offset[body.name]
+            out[body.name] = (
+                pos + quat_to_matrix(quat) @ offset_pos,
+                np.array(quat_multiply(quat, offset_quat)),
             )
-            x, y, z, w = s[5]
-            out[body.name] = (np.array(s[4]), np.array([w, x, y, z]))
         return out
 
     def model_figures(self) -> ModelFigures:
@@ -333,7 +350,8 @@ class PyBulletBackend:
         bodies = {}
         anchors = {}
         ranges = {}
-        for body in self.robot.bodies:
+        # PyBullet holds the fused bodies: figures are per fused body.
+        for body in self._fused.robot.bodies:
             link = self._link_index[body.name]
             dynamics = p.getDynamicsInfo(self._body, link)
             state = p.getLinkState(self._body, link, computeForwardKinematics=1)
