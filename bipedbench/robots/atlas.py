@@ -49,20 +49,20 @@ AXIS_SIGN = {"hpy": -1.0, "kny": 1.0, "aky": -1.0}
 #: error of ≈ 0.4 rad (hip, knee) / 0.15 rad (ankle), stiff enough to stand with a few
 #: hundredths of a radian of sag; kd damps the swing leg about critically (hip: leg
 #: ≈ 3.3 kg m² about the hip; knee: shank + foot ≈ 0.8 kg m²; ankle: foot ≈ 0.02 kg m²).
-GAINS = {"hpy": (2000.0, 100.0), "kny": (2000.0, 60.0), "aky": (600.0, 6.0)}
+GAINS = {"hpy": (5000.0, 200.0), "kny": (5000.0, 150.0), "aky": (4000.0, 15.0)}
 #: Rotor inertia of the sagittal joints, kg m² (MuJoCo models it; PyBullet has none).
 ARMATURE = 0.0
 
 CONTROL_DT = 0.004
-SUBSTEPS = 8
+SUBSTEPS = 4
 FRICTION = 0.8
 
 #: Reset pose (rh, rk, ra, lh, lk, la), rad: knees slightly bent (a straight knee sits at
 #: its range limit, which the joints-at-limit term penalises), foot flat (ankle = knee −
 #: hip).
-RESET_POSE = (0.1, 0.2, 0.1, 0.1, 0.2, 0.1)
+RESET_POSE = (0.15, 0.3, 0.15, 0.15, 0.3, 0.15)
 #: Pelvis origin at reset, m: the soles ≈ 1 cm above the floor in the reset pose.
-PELVIS_HEIGHT = 0.95
+PELVIS_HEIGHT = 0.938
 
 
 def _sagittal(name: str, axis: tuple[float, float, float], damping: float) -> Joint:
@@ -753,7 +753,7 @@ ATLAS = RobotDescription(
 
 ATLAS_TASK = WalkTaskConfig(
     reward=DefaultRewardParams(alive_height=0.6, alive_max_pitch=1.0, joints_at_limit_cost=-0.2),
-    reset_noise=0.05,
+    reset_noise=0.02,
     reset_joint_pos=RESET_POSE,
     max_episode_steps=1000,
 )
