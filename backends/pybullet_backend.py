@@ -26,6 +26,7 @@ from __future__ import annotations
 import functools
 import tempfile
 import weakref
+from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 from xml.sax.saxutils import quoteattr
@@ -151,6 +152,19 @@ def _geom_xml(geom: Geom) -> tuple[np.ndarray, tuple[float, ...], str]:
         shape = f'<cylinder radius="{geom.radius!r}" length="{geom.length!r}"/>'
         return np.asarray(geom.pos), geom.quat, shape
     raise TypeError(f"unsupported geom {geom!r}")
+
+
+@dataclass(frozen=True)
+class LinkFigures:
+    """What :meth:`PyBulletBackend.link_figures` reads: per PyBullet link (fused bodies).
+
+    Attributes:
+        figures: mass properties, joint ranges and anchors per link, at q = 0.
+        frames: link name → (frame position (3,), quaternion (w, x, y, z)) at q = 0.
+    """
+
+    figures: ModelFigures
+    frames: dict[str, tuple[np.ndarray, np.ndarray]]
 
 
 class _Client:
@@ -343,14 +357,43 @@ class PyBulletBackend:
         return out
 
     def model_figures(self) -> ModelFigures:
+        """Figures per description body.
+
+        A body that is a PyBullet link of its own is read from PyBullet. PyBullet holds
+        a fused body only as part of its link (:meth:`link_figures` reads those), so for
+        a fused body the mass and inertia are the description's share and its centre of
+        mass is placed by PyBullet's link frame.
+        """
+        links = self.link_figures()
+        frames = links.frames
+        bodies = {}
+        for body in self.robot.bodies:
+            link = self._fused.group[body.name]
+            if self._fused.members[link] == (body.name,):
+                bodies[body.name] = links.figures.bodies[link]
+                continue
+            pos, quat = frames[link]
+            offset_pos, offset_quat = self._fused.offset[body.name]
+            local_com = offset_pos + quat_to_matrix(offset_quat) @ np.asarray(body.inertial.com)
+            bodies[body.name] = BodyFigures(
+                mass=body.inertial.mass,
+                com=pos + quat_to_matrix(quat) @ local_com,
+                principal_inertia=np.sort(np.linalg.eigvalsh(body.inertial.tensor())),
+            )
+        return ModelFigures(
+            bodies=bodies,
+            joint_ranges=links.figures.joint_ranges,
+            joint_anchors=links.figures.joint_anchors,
+        )
+
+    def link_figures(self) -> LinkFigures:
+        """Figures of the links PyBullet holds (locked bodies fused), read from PyBullet,
+        at q = 0, with each link's frame (position, quaternion (w, x, y, z))."""
         p = self._p
         saved = p.saveState()
         for j in self._movable:
             p.resetJointState(self._body, j, 0.0, 0.0)
-        bodies = {}
-        anchors = {}
-        ranges = {}
-        # PyBullet holds the fused bodies: figures are per fused body.
+        bodies, anchors, ranges, frames = {}, {}, {}, {}
         for body in self._fused.robot.bodies:
             link = self._link_index[body.name]
             dynamics = p.getDynamicsInfo(self._body, link)
@@ -360,6 +403,8 @@ class PyBulletBackend:
                 com=np.array(state[0]),
                 principal_inertia=np.sort(np.array(dynamics[2])),
             )
+            x, y, z, w = state[5]
+            frames[body.name] = (np.array(state[4]), np.array([w, x, y, z]))
             if body.joint is not None:
                 info = p.getJointInfo(self._body, link)
                 ranges[body.joint.name] = (float(info[8]), float(info[9]))
@@ -367,7 +412,8 @@ class PyBulletBackend:
                 anchors[body.joint.name] = np.array(state[4])
         p.restoreState(saved)
         p.removeState(saved)
-        return ModelFigures(bodies=bodies, joint_ranges=ranges, joint_anchors=anchors)
+        figures = ModelFigures(bodies=bodies, joint_ranges=ranges, joint_anchors=anchors)
+        return LinkFigures(figures=figures, frames=frames)
 
     # --- snapshots ---------------------------------------------------------------
 

@@ -411,11 +411,13 @@ class FusedRobot:
         group: original body name → name of the fused body that holds it.
         offset: original body name → (position, quaternion) of its frame in that
             fused body's frame.
+        members: fused body name → the original bodies it holds (itself first).
     """
 
     robot: RobotDescription
     group: dict[str, str]
     offset: dict[str, tuple[np.ndarray, Quat]]
+    members: dict[str, tuple[str, ...]]
 
 
 def fuse_locked_bodies(robot: RobotDescription) -> FusedRobot:
@@ -484,4 +486,9 @@ def fuse_locked_bodies(robot: RobotDescription) -> FusedRobot:
         planar_joint_names=robot.planar_joint_names,
         source=robot.source,
     )
-    return FusedRobot(robot=fused_robot, group=group, offset=offset)
+    return FusedRobot(
+        robot=fused_robot,
+        group=group,
+        offset=offset,
+        members={name: tuple(names) for name, names in members.items()},
+    )
