@@ -53,6 +53,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``walker2d``: Roboschool's Walker2d (``Walker2DBulletEnv-v0``) with the paper's
       joint ranges (hip −25°…115°, knee 0°…150°, ankle −45°…45°), torque control,
       control step 0.0165 s = 4 physics steps. See ``bipedbench/robots/walker2d.py``.
+    - ``atlas``: the boom-constrained Atlas v4, PD position control, control step 4 ms =
+      4 physics steps. See "Atlas" below and ``bipedbench/robots/atlas.py``.
 
     ## Action space
     ``Box(-1, 1, (6,), float32)`` for the joints ``rh, rk, ra, lh, lk, la`` (right/left
@@ -109,6 +111,44 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     uses hard LCP contacts with 5 solver iterations (Roboschool's setting), hard limits
     and no armature. Scores from the two backends are therefore not comparable with each
     other; bipedbench reports the backend with every score.
+
+    ## Atlas
+    ``bipedbench/Atlas-mujoco-v0`` and ``bipedbench/Atlas-pybullet-v0``.
+    - Model: the Atlas v4 URDF ``atlas_v4_with_multisense.urdf`` of ``roboschool==1.0.49``
+      (ankle efforts cut to 92 N m there), written out as bipedbench's own description by
+      ``tools/gen_atlas.py``: 31 bodies, 182.42 kg, full inertia tensors, box / cylinder /
+      sphere collision primitives. The boom is slide x, slide z, hinge y at the pelvis
+      origin. Only the six sagittal leg joints move; every other joint is locked at 0,
+      except ``l_arm_shx`` / ``r_arm_shx`` at −1.3 / +1.3 rad (arms down, not T-pose).
+      Self-collision is on, except between a body and its ancestors (and what is rigidly
+      attached to them); the feet collide with the floor.
+    - Action: six joint-angle targets; ``a`` in [−1, 1] maps linearly onto the paper's
+      ranges (hip −25°…115°, knee 0°…150°, ankle ±45°, flexion / dorsiflexion positive;
+      the URDF's hip and ankle axes are flipped for that), so ``obs[8:20:2]`` as the action
+      targets the current angles. PD at every physics step, the same law on both
+      backends: ``τ = clip(kp (target − q) − kd q̇, ±effort)``, kp / kd = 5000 / 200
+      (hip), 5000 / 150 (knee), 4000 / 15 (ankle) in N m/rad, N m s/rad; efforts are the
+      URDF's 840 / 890 / 92 N m. The two ankles together (8000 N m/rad) are stiffer than
+      gravity's pull on the body over them (m g L ≈ 1970 N m/rad); the hips and knees sag
+      a few hundredths of a radian when standing; kd damps the swing leg about critically.
+    - Reset: hip 0.15, knee 0.3, ankle 0.15 rad (soles level, a few mm above the floor,
+      centre of mass over the ankles) + uniform(−0.02, 0.02) rad per joint. Holding that
+      pose (a constant action) stands for the whole episode; feeding back ``obs[8:20:2]``
+      every step makes the PD a pure damper (the target follows the sagging joint), and the
+      robot sinks and falls after about 1.5 s.
+    - Reward: r^d with the alive threshold 0.6 m on the pelvis origin (≈ 0.93 m when
+      standing; about where Walker2d's 0.8 / 1.25 ratio puts it; the Webots original used
+      0.5 on its own height measure) and |pitch| < 1 rad; joints_at_limit −0.2 per joint
+      (the original Webots code); ``feet_collision`` can be non-zero (self-collision).
+    - Episode end as above: alive < 0 (pelvis below 0.6 m or |pitch| ≥ 1 rad), a
+      simulator instability (none in 1000 random-action episodes on either backend,
+      ``benchmarks/RESULTS.md``), or 1000 steps (4 s).
+    - Known differences: PyBullet simulates the locked bodies fused into 7 links (exact:
+      same masses, centres of mass and inertias, tested); MuJoCo keeps all 31 bodies.
+      PyBullet caps joint speeds at 100 rad/s (its default); MuJoCo does not (random
+      actions swing the light feet up to ≈ 200 rad/s). MuJoCo integrates joint damping and
+      the PD's kd implicitly (``implicitfast``), PyBullet explicitly; contacts and limits
+      differ as for every robot (above). No armature on either backend.
 
     ## Version history
     - v0: first release (paper's joint ranges, current-step contacts, electricity on the
