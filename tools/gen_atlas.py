@@ -3,6 +3,9 @@
 Development tool only (never imported by bipedbench). Usage::
 
     python tools/gen_atlas.py ../shared/reference/atlas_v4/atlas_v4_with_multisense.urdf
+    ruff format bipedbench/robots/atlas.py
+
+(the committed block is exactly what these two commands produce).
 
 Every URDF link becomes one body (parents first, breadth-first from the pelvis). Joints
 other than the six sagittal leg joints become rigid attachments at the locked pose
