@@ -133,9 +133,10 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       a few hundredths of a radian when standing; kd damps the swing leg about critically.
     - Reset: hip 0.15, knee 0.3, ankle 0.15 rad (soles level, a few mm above the floor,
       centre of mass over the ankles) + uniform(−0.02, 0.02) rad per joint. Holding that
-      pose (a constant action) stands for the whole episode; feeding back ``obs[8:20:2]``
-      every step makes the PD a pure damper (the target follows the sagging joint), and the
-      robot sinks and falls after about 1.5 s.
+      pose (a constant action) balances open-loop: over seeds 0–19 it stood ≥ 2.4 s every
+      time and the whole 4 s episode in 15 (MuJoCo) / 17 (PyBullet) of 20. Feeding back
+      ``obs[8:20:2]`` every step makes the PD a pure damper (the target follows the
+      sagging joint): the robot sinks and falls after about 1.5 s.
     - Reward: r^d with the alive threshold 0.6 m on the pelvis origin (≈ 0.93 m when
       standing; about where Walker2d's 0.8 / 1.25 ratio puts it; the Webots original used
       0.5 on its own height measure) and |pitch| < 1 rad; joints_at_limit −0.2 per joint

@@ -36,9 +36,9 @@ def _random_rollout(env, seed: int, steps: int) -> tuple[np.ndarray, np.ndarray]
     return np.array(out), np.array(rewards)
 
 
-def _hold(env, steps: int) -> tuple[int, np.ndarray]:
+def _hold(env, steps: int, seed: int = 0) -> tuple[int, np.ndarray]:
     """Holds the reset pose (the first observation's joint angles as the action)."""
-    obs, _ = env.reset(seed=0)
+    obs, _ = env.reset(seed=seed)
     target = obs[8:20:2].copy()
     for i in range(steps):
         _, _, term, trunc, _ = env.step(target)
@@ -86,9 +86,10 @@ def test_reward_terms_sum_to_reward_and_boom_holds(make_env, env_id):
 
 
 @pytest.mark.parametrize("env_id", ATLAS_IDS)
-def test_holding_the_reset_pose_stands_for_2_s(make_env, env_id):
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_holding_the_reset_pose_stands_for_2_s(make_env, env_id, seed):
     env = make_env(env_id)
-    steps, _ = _hold(env, 500)
+    steps, _ = _hold(env, 500, seed)
     assert steps == 500, "the PD hold of the reset pose must stand for 2 s"
     state = env.unwrapped.state
     assert state.torso_pos[2] > 0.9
