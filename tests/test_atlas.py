@@ -235,3 +235,44 @@ def test_reset_pose_stands_flat_above_the_floor(backends):
     com = data.subtree_com[model.body(ATLAS.root.name).id]
     ankle = data.xanchor[model.joint("r_leg_aky").id]
     assert abs(com[0] - ankle[0]) < 0.03
+
+
+def test_fusing_the_locked_bodies_changes_no_dynamics():
+    """MuJoCo built from the fused description has the same mass matrix, gravity forces
+    and world collision geometry as MuJoCo built from the 31 bodies."""
+    import mujoco
+
+    from bipedbench.backends.mujoco_backend import MujocoBackend
+    from bipedbench.robots.description import fuse_locked_bodies
+
+    fused = fuse_locked_bodies(ATLAS).robot
+    sims = [MujocoBackend(ATLAS), MujocoBackend(fused)]
+    pose = np.array([0.6, 1.1, -0.4, -0.2, 0.3, 0.5])
+    out = []
+    for sim in sims:
+        sim.reset(pose)
+        model, data = sim._model, sim._data
+        mass_matrix = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, mass_matrix)
+        geoms = [
+            (
+                ATLAS.rigid_link(model.body(model.geom_bodyid[g]).name),
+                int(model.geom_type[g]),
+                tuple(np.round(model.geom_size[g], 9)),
+                data.geom_xpos[g].copy(),
+                data.geom_xmat[g].copy(),
+            )
+            for g in range(1, model.ngeom)  # 0 is the floor
+        ]
+        out.append((mass_matrix, data.qfrc_bias.copy(), geoms))
+        sim.close()
+    (m_a, bias_a, geoms_a), (m_b, bias_b, geoms_b) = out
+    np.testing.assert_allclose(m_b, m_a, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(bias_b, bias_a, rtol=1e-9, atol=1e-9)
+    assert len(geoms_a) == len(geoms_b) == sum(len(b.geoms) for b in ATLAS.bodies)
+    for link, kind, size, pos, mat in geoms_a:
+        twins = [g for g in geoms_b if g[:3] == (link, kind, size)]
+        nearest = min(twins, key=lambda g: float(np.abs(g[3] - pos).max()))
+        np.testing.assert_allclose(nearest[3], pos, atol=1e-9, err_msg=link)
+        if kind != mujoco.mjtGeom.mjGEOM_SPHERE:  # a sphere's orientation is immaterial
+            np.testing.assert_allclose(nearest[4], mat, atol=1e-9, err_msg=link)
