@@ -45,23 +45,30 @@ RANGES_DEG = {"hpy": (-25.0, 115.0), "kny": (0.0, 150.0), "aky": (-45.0, 45.0)}
 #: URDF axis sign → flexion-positive sign (URDF hpy, aky: +y is extension/plantarflexion).
 AXIS_SIGN = {"hpy": -1.0, "kny": 1.0, "aky": -1.0}
 
-#: (kp N m/rad, kd N m s/rad) per joint kind. kp saturates each joint's torque limit at an
-#: error of ≈ 0.4 rad (hip, knee) / 0.15 rad (ankle), stiff enough to stand with a few
-#: hundredths of a radian of sag; kd damps the swing leg about critically (hip: leg
-#: ≈ 3.3 kg m² about the hip; knee: shank + foot ≈ 0.8 kg m²; ankle: foot ≈ 0.02 kg m²).
+#: (kp N m/rad, kd N m s/rad) per joint kind. Ankles: the body balances on them as an
+#: inverted pendulum (centre of mass ≈ 1.1 m above them: m g L ≈ 1970 N m/rad), so the two
+#: together must be stiffer than that (2 × 4000) to hold a pose open-loop; they saturate
+#: at the 92 N m limit after 0.023 rad of error. Hips and knees: a standing load of
+#: ≈ 100 N m sags them by ≈ 0.02 rad; saturation at ≈ 0.17 rad of error. kd damps the
+#: swing leg about critically (ζ ≈ 0.8–1.2: leg ≈ 3.3 kg m² about the hip, shank + foot
+#: ≈ 0.8 kg m² about the knee, foot ≈ 0.02 kg m² about the ankle); with 1 ms physics
+#: steps the explicit PD (PyBullet) stays well inside its stability bound (kd·dt/I ≤ 0.8).
 GAINS = {"hpy": (5000.0, 200.0), "kny": (5000.0, 150.0), "aky": (4000.0, 15.0)}
 #: Rotor inertia of the sagittal joints, kg m² (MuJoCo models it; PyBullet has none).
 ARMATURE = 0.0
 
+#: The paper's Webots control step; 4 physics steps of 1 ms (no instability in 1000
+#: random-action episodes on either backend; 0.5 ms gave the same, at half the speed).
 CONTROL_DT = 0.004
 SUBSTEPS = 4
+#: The URDF gives none; Roboschool's default, as for the Walker2d.
 FRICTION = 0.8
 
 #: Reset pose (rh, rk, ra, lh, lk, la), rad: knees slightly bent (a straight knee sits at
-#: its range limit, which the joints-at-limit term penalises), foot flat (ankle = knee −
-#: hip).
+#: its range limit, which the joints-at-limit term penalises), soles level (ankle = knee −
+#: hip), centre of mass 1.7 cm ahead of the ankles (over them, inside the feet).
 RESET_POSE = (0.15, 0.3, 0.15, 0.15, 0.3, 0.15)
-#: Pelvis origin at reset, m: the soles ≈ 1 cm above the floor in the reset pose.
+#: Pelvis origin at reset, m: the soles ≈ 3 mm above the floor in the reset pose.
 PELVIS_HEIGHT = 0.938
 
 
