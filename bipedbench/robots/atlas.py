@@ -58,7 +58,8 @@ GAINS = {"hpy": (5000.0, 200.0), "kny": (5000.0, 150.0), "aky": (4000.0, 15.0)}
 ARMATURE = 0.0
 
 #: The paper's Webots control step; 4 physics steps of 1 ms (no instability in 1000
-#: random-action episodes on either backend; 0.5 ms gave the same, at half the speed).
+#: random-action episodes on either backend; 0.5 ms: none in 100 MuJoCo episodes either,
+#: at half the speed).
 CONTROL_DT = 0.004
 SUBSTEPS = 4
 #: The URDF gives none; Roboschool's default, as for the Walker2d.
