@@ -5,6 +5,14 @@ continuous y joint (massless intermediate links), so the planar constraint is ex
 in MuJoCo. Inertials come from the description (``URDF_USE_INERTIA_FROM_FILE``), never
 from PyBullet's own estimate from collision shapes. Every element is looked up by name.
 
+Locked bodies (no joint) are fused into the body they move with before the URDF is
+written (:func:`~bipedbench.robots.description.fuse_locked_bodies`, exact mass
+properties computed here): PyBullet's cost grows with the number of links, fixed ones
+included, and its own ``URDF_MERGE_FIXED_LINKS`` gets the merged centre of mass wrong.
+Self-collision then excludes each link's ancestors
+(``URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS``), which is the description's rule
+(:meth:`~bipedbench.robots.description.RobotDescription.collision_excluded`).
+
 Simulator settings (not robot figures), chosen to match Roboschool's ``Walker2DBulletEnv``
 where it set them: 5 solver iterations per physics step, no link damping (PyBullet's
 default 0.04 is switched off), joint damping from the description, the default velocity
@@ -18,6 +26,7 @@ from __future__ import annotations
 import functools
 import tempfile
 import weakref
+from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 from xml.sax.saxutils import quoteattr
@@ -25,7 +34,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import pybullet
 
-from bipedbench.geometry import quat_to_rpy
+from bipedbench.geometry import quat_multiply, quat_to_matrix, quat_to_rpy
 from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
 from bipedbench.robots.description import (
     Box,
@@ -35,6 +44,7 @@ from bipedbench.robots.description import (
     PDActuator,
     RobotDescription,
     Sphere,
+    fuse_locked_bodies,
     quat_from_z_to,
 )
 
@@ -144,6 +154,19 @@ def _geom_xml(geom: Geom) -> tuple[np.ndarray, tuple[float, ...], str]:
     raise TypeError(f"unsupported geom {geom!r}")
 
 
+@dataclass(frozen=True)
+class LinkFigures:
+    """What :meth:`PyBulletBackend.link_figures` reads: per PyBullet link (fused bodies).
+
+    Attributes:
+        figures: mass properties, joint ranges and anchors per link, at q = 0.
+        frames: link name → (frame position (3,), quaternion (w, x, y, z)) at q = 0.
+    """
+
+    figures: ModelFigures
+    frames: dict[str, tuple[np.ndarray, np.ndarray]]
+
+
 class _Client:
     """Calls into one PyBullet physics server (``pybullet_utils.BulletClient``'s idea,
     without its per-call ``inspect`` overhead, which costs more than a physics step)."""
@@ -185,9 +208,11 @@ class PyBulletBackend:
                 pybullet.URDF_USE_SELF_COLLISION
                 | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
             )
+        self._fused = fuse_locked_bodies(robot)
+        sim_robot = self._fused.robot
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / f"{robot.name}.urdf"
-            path.write_text(build_urdf(robot))
+            path.write_text(build_urdf(sim_robot))
             self._body = p.loadURDF(str(path), useFixedBase=True, flags=flags)
 
         joint_index: dict[str, int] = {}
@@ -211,8 +236,8 @@ class PyBulletBackend:
                 angularDamping=0.0,
             )
         self._joints = [joint_index[j] for j in robot.sagittal_joints]
-        self._torso = self._link_index[robot.root.name]
-        self._feet = [self._link_index[f] for f in robot.feet]
+        self._torso = self._link_index[sim_robot.root.name]
+        self._feet = [self._link_index[f] for f in sim_robot.feet]
         self._planar = [joint_index[n] for n in robot.planar_joint_names]
 
         self._is_pd = isinstance(robot.actuators[0], PDActuator)
@@ -316,24 +341,60 @@ class PyBulletBackend:
         )
 
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+        links = {}
+        for name in {self._fused.group[b.name] for b in self.robot.bodies}:
+            s = self._p.getLinkState(self._body, self._link_index[name], computeForwardKinematics=1)
+            x, y, z, w = s[5]
+            links[name] = (np.array(s[4]), np.array([w, x, y, z]))
         out = {}
         for body in self.robot.bodies:
-            s = self._p.getLinkState(
-                self._body, self._link_index[body.name], computeForwardKinematics=1
+            pos, quat = links[self._fused.group[body.name]]
+            offset_pos, offset_quat = self._fused.offset[body.name]
+            out[body.name] = (
+                pos + quat_to_matrix(quat) @ offset_pos,
+                np.array(quat_multiply(quat, offset_quat)),
             )
-            x, y, z, w = s[5]
-            out[body.name] = (np.array(s[4]), np.array([w, x, y, z]))
         return out
 
     def model_figures(self) -> ModelFigures:
+        """Figures per description body.
+
+        A body that is a PyBullet link of its own is read from PyBullet. PyBullet holds
+        a fused body only as part of its link (:meth:`link_figures` reads those), so for
+        a fused body the mass and inertia are the description's share and its centre of
+        mass is placed by PyBullet's link frame.
+        """
+        links = self.link_figures()
+        frames = links.frames
+        bodies = {}
+        for body in self.robot.bodies:
+            link = self._fused.group[body.name]
+            if self._fused.members[link] == (body.name,):
+                bodies[body.name] = links.figures.bodies[link]
+                continue
+            pos, quat = frames[link]
+            offset_pos, offset_quat = self._fused.offset[body.name]
+            local_com = offset_pos + quat_to_matrix(offset_quat) @ np.asarray(body.inertial.com)
+            bodies[body.name] = BodyFigures(
+                mass=body.inertial.mass,
+                com=pos + quat_to_matrix(quat) @ local_com,
+                principal_inertia=np.sort(np.linalg.eigvalsh(body.inertial.tensor())),
+            )
+        return ModelFigures(
+            bodies=bodies,
+            joint_ranges=links.figures.joint_ranges,
+            joint_anchors=links.figures.joint_anchors,
+        )
+
+    def link_figures(self) -> LinkFigures:
+        """Figures of the links PyBullet holds (locked bodies fused), read from PyBullet,
+        at q = 0, with each link's frame (position, quaternion (w, x, y, z))."""
         p = self._p
         saved = p.saveState()
         for j in self._movable:
             p.resetJointState(self._body, j, 0.0, 0.0)
-        bodies = {}
-        anchors = {}
-        ranges = {}
-        for body in self.robot.bodies:
+        bodies, anchors, ranges, frames = {}, {}, {}, {}
+        for body in self._fused.robot.bodies:
             link = self._link_index[body.name]
             dynamics = p.getDynamicsInfo(self._body, link)
             state = p.getLinkState(self._body, link, computeForwardKinematics=1)
@@ -342,6 +403,8 @@ class PyBulletBackend:
                 com=np.array(state[0]),
                 principal_inertia=np.sort(np.array(dynamics[2])),
             )
+            x, y, z, w = state[5]
+            frames[body.name] = (np.array(state[4]), np.array([w, x, y, z]))
             if body.joint is not None:
                 info = p.getJointInfo(self._body, link)
                 ranges[body.joint.name] = (float(info[8]), float(info[9]))
@@ -349,7 +412,8 @@ class PyBulletBackend:
                 anchors[body.joint.name] = np.array(state[4])
         p.restoreState(saved)
         p.removeState(saved)
-        return ModelFigures(bodies=bodies, joint_ranges=ranges, joint_anchors=anchors)
+        figures = ModelFigures(bodies=bodies, joint_ranges=ranges, joint_anchors=anchors)
+        return LinkFigures(figures=figures, frames=frames)
 
     # --- snapshots ---------------------------------------------------------------
 
