@@ -53,6 +53,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     - ``walker2d``: Roboschool's Walker2d (``Walker2DBulletEnv-v0``) with the paper's
       joint ranges (hip −25°…115°, knee 0°…150°, ankle −45°…45°), torque control,
       control step 0.0165 s = 4 physics steps. See ``bipedbench/robots/walker2d.py``.
+    - ``atlas``: Atlas v4 on a boom (sagittal plane), PD position control, control step
+      4 ms = 4 physics steps. See the Atlas section below and ``bipedbench/robots/atlas.py``.
     - ``atlas``: the boom-constrained Atlas v4, PD position control, control step 4 ms =
       4 physics steps. See "Atlas" below and ``bipedbench/robots/atlas.py``.
 
@@ -108,8 +110,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     actuator gains, friction coefficient) are identical — a test checks them. The
     dynamics are not: MuJoCo uses soft contacts and soft joint limits (default solver
     parameters), implicit-in-velocity integration and models joint armature; PyBullet
-    uses hard LCP contacts with 5 solver iterations (Roboschool's setting), hard limits
-    and no armature. Scores from the two backends are therefore not comparable with each
+    uses hard LCP contacts with 5 solver iterations (Roboschool's setting), hard limits,
+    no armature and caps joint speeds at 100 rad/s (its default). Scores from the two backends are therefore not comparable with each
     other; bipedbench reports the backend with every score.
 
     ## Atlas
