@@ -175,9 +175,7 @@ class MujocoBackend:
         )
         self._is_pd = isinstance(robot.actuators[0], PDActuator)
         if self._is_pd:
-            ranges = robot.joint_ranges()
-            self._target_mid = ranges.mean(axis=1)
-            self._target_half = (ranges[:, 1] - ranges[:, 0]) / 2
+            self._target_mid, self._target_half = robot.joint_range_scale()
         # geom id → 0 (right foot), 1 (left foot), -1 (elsewhere); floor id.
         self._floor = m.name2id(FLOOR, "geom")
         feet = [m.name2id(f, "body") for f in robot.feet]

@@ -242,9 +242,7 @@ class PyBulletBackend:
 
         self._is_pd = isinstance(robot.actuators[0], PDActuator)
         if self._is_pd:
-            ranges = robot.joint_ranges()
-            self._target_mid = ranges.mean(axis=1)
-            self._target_half = (ranges[:, 1] - ranges[:, 0]) / 2
+            self._target_mid, self._target_half = robot.joint_range_scale()
             self._kp = np.array([a.kp for a in robot.actuators])
             self._kd = np.array([a.kd for a in robot.actuators])
             self._effort = np.array([a.effort for a in robot.actuators])

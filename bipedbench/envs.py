@@ -111,8 +111,9 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     dynamics are not: MuJoCo uses soft contacts and soft joint limits (default solver
     parameters), implicit-in-velocity integration and models joint armature; PyBullet
     uses hard LCP contacts with 5 solver iterations (Roboschool's setting), hard limits,
-    no armature and caps joint speeds at 100 rad/s (its default). Scores from the two backends are therefore not comparable with each
-    other; bipedbench reports the backend with every score.
+    no armature and caps joint speeds at 100 rad/s (its default). Scores from the two
+    backends are therefore not comparable with each other; bipedbench reports the backend
+    with every score.
 
     ## Atlas
     ``bipedbench/Atlas-mujoco-v0`` and ``bipedbench/Atlas-pybullet-v0``.

@@ -14,6 +14,7 @@ import numpy as np
 
 from bipedbench.interface import BipedState
 from bipedbench.rewards.default import DEFAULT_TERMS, DefaultRewardParams, default_reward_terms
+from bipedbench.robots.description import range_mid_half
 
 OBS_DIM = 22
 ACTION_DIM = 6
@@ -62,8 +63,7 @@ class WalkTask:
     potential: float = field(init=False, default=0.0)
 
     def __post_init__(self) -> None:
-        self._mid = self.joint_ranges.mean(axis=1)
-        self._half_range = (self.joint_ranges[:, 1] - self.joint_ranges[:, 0]) / 2
+        self._mid, self._half_range = range_mid_half(self.joint_ranges)
 
     def sample_reset_pose(self, rng: np.random.Generator) -> np.ndarray:
         """Initial joint angles (6,): the nominal pose plus uniform noise."""

@@ -275,8 +275,18 @@ class RobotDescription:
         """(6, 2) ranges of the sagittal joints, canonical order, rad."""
         return np.array([self.joint(j).range for j in self.sagittal_joints])
 
+    def joint_range_scale(self) -> tuple[np.ndarray, np.ndarray]:
+        """(mid, half-width) of each sagittal joint's range: ``q = mid + u · half`` maps
+        u ∈ [−1, 1] onto the range (PD targets from actions; normalised angles back)."""
+        return range_mid_half(self.joint_ranges())
+
     def total_mass(self) -> float:
         return float(sum(b.inertial.mass for b in self.bodies))
+
+
+def range_mid_half(ranges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(mid, half-width) of (n, 2) ranges."""
+    return ranges.mean(axis=1), (ranges[:, 1] - ranges[:, 0]) / 2
 
 
 # --- inertia of primitives (solid, uniform density) --------------------------------
