@@ -27,6 +27,7 @@ from torch import nn
 from bipedbench.agents.atd3 import atd3_actor_loss, atd3_critic_loss
 from bipedbench.agents.common import (
     Batch,
+    frozen,
     load_modules_state,
     make_adam,
     modules_state,
@@ -143,9 +144,8 @@ class ATD3RNN:
         self.q1_target = copy.deepcopy(self.q1).requires_grad_(False)
         self.q2_target = copy.deepcopy(self.q2).requires_grad_(False)
         self.actor_opt = make_adam(self.actor.parameters(), config.actor_lr)
-        self.critic_opt = make_adam(
-            [*self.q1.parameters(), *self.q2.parameters()], config.critic_lr
-        )
+        self.critic_params = [*self.q1.parameters(), *self.q2.parameters()]
+        self.critic_opt = make_adam(self.critic_params, config.critic_lr)
         self.updates = 0
 
     @torch.no_grad()
@@ -179,10 +179,11 @@ class ATD3RNN:
 
         self.updates += 1
         if self.updates % cfg.policy_delay == 0:
-            pi = self.actor(obs)
-            actor_loss = atd3_actor_loss(self.q1(obs, pi), self.q2(obs, pi))
-            self.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
+            with frozen(self.critic_params):
+                pi = self.actor(obs)
+                actor_loss = atd3_actor_loss(self.q1(obs, pi), self.q2(obs, pi))
+                self.actor_opt.zero_grad(set_to_none=True)
+                actor_loss.backward()
             self.actor_opt.step()
             soft_update(self.actor_target, self.actor, cfg.tau)
             soft_update(self.q1_target, self.q1, cfg.tau)

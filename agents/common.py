@@ -6,7 +6,8 @@ losses and update) stays in its file.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+import contextlib
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
@@ -107,6 +108,24 @@ def make_adam(params: Iterable[nn.Parameter], lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(params, lr=lr, fused=True)
     except (RuntimeError, ValueError):  # fused unsupported for this device/dtype
         return torch.optim.Adam(params, lr=lr)
+
+
+@contextlib.contextmanager
+def frozen(params: Sequence[nn.Parameter]) -> Iterator[None]:
+    """Autograd records no weight gradients for ``params`` inside the block.
+
+    The actor step backpropagates through the critics only to reach the action; the critics'
+    own weight gradients would be discarded (the next critic step zeroes them), so not
+    computing them skips a third of the critics' backward matmuls (GRU critics: their whole
+    observation branch, which does not depend on the action) with identical actor gradients.
+    """
+    for p in params:
+        p.requires_grad_(False)
+    try:
+        yield
+    finally:
+        for p in params:
+            p.requires_grad_(True)
 
 
 @torch.no_grad()

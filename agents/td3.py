@@ -21,6 +21,7 @@ from bipedbench.agents.common import (
     Batch,
     MLPActor,
     MLPCritic,
+    frozen,
     load_modules_state,
     make_adam,
     modules_state,
@@ -90,9 +91,8 @@ class TD3:
         self.q1_target = copy.deepcopy(self.q1).requires_grad_(False)
         self.q2_target = copy.deepcopy(self.q2).requires_grad_(False)
         self.actor_opt = make_adam(self.actor.parameters(), config.actor_lr)
-        self.critic_opt = make_adam(
-            [*self.q1.parameters(), *self.q2.parameters()], config.critic_lr
-        )
+        self.critic_params = [*self.q1.parameters(), *self.q2.parameters()]
+        self.critic_opt = make_adam(self.critic_params, config.critic_lr)
         self.updates = 0
 
     @torch.no_grad()
@@ -123,9 +123,10 @@ class TD3:
 
         self.updates += 1
         if self.updates % cfg.policy_delay == 0:
-            actor_loss = td3_actor_loss(self.q1(obs, self.actor(obs)))
-            self.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
+            with frozen(self.critic_params):
+                actor_loss = td3_actor_loss(self.q1(obs, self.actor(obs)))
+                self.actor_opt.zero_grad(set_to_none=True)
+                actor_loss.backward()
             self.actor_opt.step()
             soft_update(self.actor_target, self.actor, cfg.tau)
             soft_update(self.q1_target, self.q1, cfg.tau)
