@@ -1,0 +1,299 @@
+"""Benchmark: training throughput of bipedbench's agents against Stable-Baselines3 TD3.
+
+Same env (``bipedbench/Walker2d-mujoco-v0``), same protocol (SPEC §3: 400-300 nets, batch 100,
+lr 1e-3, τ 0.005, policy delay 2, target noise 0.2 clipped at 0.5, exploration N(0, 0.1),
+at every episode end as many updates as the episode had steps), same number of random and
+learning steps. Candidates run in alternating rounds in one process (so a change in machine
+load hits all of them); the fp32 matmul peak is measured in the same run. Usage::
+
+    python benchmarks/train_throughput.py                  # 2 rounds, 2,000 + 3,000 steps
+    python benchmarks/train_throughput.py --threads 1 --write   # also updates RESULTS.md
+
+Rates are taken between the first and the last episode end of the learning phase (complete
+episodes, each followed by its updates), the same way for every candidate:
+
+- env-steps/s: end-to-end (acting, simulating, storing, sampling, updating);
+- updates/s in training: updates ÷ time inside the training call (sampling included);
+- GFLOP/s: useful matmul FLOPs of an update (``benchmarks/flops.py``) × the isolated update
+  rate (fixed batch, no sampling), as a fraction of the matmul peak.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+
+sys.path.insert(0, str(Path(__file__).parent))
+from flops import update_flops  # noqa: E402
+
+ENV_ID = "bipedbench/Walker2d-mujoco-v0"
+CANDIDATES = ("td3", "atd3", "atd3_rnn", "sb3_td3")
+RESULTS = Path(__file__).parent / "RESULTS.md"
+MARK_START, MARK_END = "<!-- train_throughput:start -->", "<!-- train_throughput:end -->"
+
+
+@dataclass
+class Measure:
+    """Episode-end records ``(time, env steps, updates)`` and time spent in training."""
+
+    records: list[tuple[float, int, int]] = field(default_factory=list)
+    train_time: float = 0.0
+    train_updates: int = 0
+
+    def rates(self, start_steps: int) -> tuple[float, float]:
+        """(env-steps/s, updates/s) between the first and last learning-phase episode end."""
+        learn = [r for r in self.records if r[1] > start_steps and r[2] > 0]
+        if len(learn) < 2:
+            raise RuntimeError("fewer than two learning episodes: raise --learn-steps")
+        (t0, s0, u0), (t1, s1, u1) = learn[0], learn[-1]
+        return (s1 - s0) / (t1 - t0), (u1 - u0) / (t1 - t0)
+
+
+def run_bipedbench(agent: str, start: int, learn: int, seed: int) -> Measure:
+    """One bipedbench training run through the real Trainer (evaluation/checkpoints off)."""
+    from bipedbench.training.config import EnvConfig, RunConfig, TrainConfig
+    from bipedbench.training.loop import Trainer
+
+    config = RunConfig(
+        agent=agent,
+        train=TrainConfig(steps=start + learn, start_steps=start, eval_every=10**9, seed=seed),
+        env=EnvConfig(None, None, ENV_ID),
+        device="cpu",
+    )
+    trainer = Trainer(config)
+    m = Measure()
+    trainer._evaluate = lambda: None  # type: ignore[method-assign]
+    trainer._save_checkpoint = lambda: None  # type: ignore[method-assign]
+    train, end_episode = trainer._train, trainer._end_episode
+
+    def timed_train(updates: int) -> dict[str, float]:
+        t = time.perf_counter()
+        out = train(updates)
+        if trainer.state.step > start:
+            m.train_time += time.perf_counter() - t
+            m.train_updates += updates
+        return out
+
+    def recorded_end(*args: object) -> None:
+        end_episode(*args)  # type: ignore[arg-type]
+        m.records.append((time.perf_counter(), trainer.state.step, trainer.agent.updates))
+
+    trainer._train = timed_train  # type: ignore[method-assign]
+    trainer._end_episode = recorded_end  # type: ignore[method-assign]
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer.start(Path(tmp) / "run")
+        trainer.run(progress=False)
+    return m
+
+
+def run_sb3(start: int, learn: int, seed: int) -> Measure:
+    """Stable-Baselines3 TD3 with bipedbench's protocol."""
+    import gymnasium as gym
+    from stable_baselines3 import TD3
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    import bipedbench  # noqa: F401  (registers the env)
+
+    env = gym.make(ENV_ID)
+    act_dim = env.action_space.shape[0]
+    model = TD3(
+        "MlpPolicy",
+        env,
+        learning_rate=1e-3,
+        buffer_size=1_000_000,
+        learning_starts=start,
+        batch_size=100,
+        tau=0.005,
+        gamma=0.99,
+        train_freq=(1, "episode"),
+        gradient_steps=-1,
+        action_noise=NormalActionNoise(np.zeros(act_dim), 0.1 * np.ones(act_dim)),
+        policy_delay=2,
+        target_policy_noise=0.2,
+        target_noise_clip=0.5,
+        policy_kwargs={"net_arch": [400, 300]},
+        seed=seed,
+        device="cpu",
+        verbose=0,
+    )
+    m = Measure()
+    train = model.train
+
+    def recorded_train(gradient_steps: int, batch_size: int = 100) -> None:
+        t = time.perf_counter()
+        train(gradient_steps, batch_size)
+        done = time.perf_counter()
+        m.train_time += done - t
+        m.train_updates += gradient_steps
+        m.records.append((done, model.num_timesteps, model._n_updates))
+
+    model.train = recorded_train  # type: ignore[method-assign]
+    model.learn(total_timesteps=start + learn)
+    env.close()
+    return m
+
+
+def isolated_update_rate(agent: str, seconds: float) -> float:
+    """Updates/s of a bipedbench agent on one fixed random batch of 100 (no sampling)."""
+    from bipedbench.agents import get_agent
+    from bipedbench.agents.common import Batch
+
+    cls = get_agent(agent)
+    model = cls(22, 6, cls.config_class(), torch.device("cpu"))
+    g = torch.Generator().manual_seed(0)
+    w = model.window
+    b = Batch(
+        torch.randn(100, w, 22, generator=g),
+        torch.rand(100, 6, generator=g) * 2 - 1,
+        torch.randn(100, generator=g),
+        torch.randn(100, w, 22, generator=g),
+        torch.ones(100),
+    )
+    for _ in range(10):
+        model.update(b)
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        model.update(b)
+        n += 1
+    return n / (time.perf_counter() - t0)
+
+
+def matmul_gflops(m: int, k: int, n: int, seconds: float = 1.0) -> float:
+    """Best-of-5 fp32 GFLOP/s of ``(m×k) @ (k×n)``."""
+    a, b = torch.randn(m, k), torch.randn(k, n)
+    out = torch.empty(m, n)
+    for _ in range(3):
+        torch.mm(a, b, out=out)
+    best = 0.0
+    for _ in range(5):
+        reps, t0 = 0, time.perf_counter()
+        while time.perf_counter() - t0 < seconds / 5:
+            torch.mm(a, b, out=out)
+            reps += 1
+        best = max(best, 2.0 * m * k * n * reps / (time.perf_counter() - t0) / 1e9)
+    return best
+
+
+def machine() -> str:
+    """CPU model, core count, load, versions."""
+    model = platform.processor() or platform.machine()
+    with open("/proc/cpuinfo") as f:
+        for line in f:
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    import stable_baselines3
+
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    return (
+        f"{model}, {os.cpu_count()} CPUs, load average {load} at the start; Python "
+        f"{platform.python_version()}, torch {torch.__version__}, stable-baselines3 "
+        f"{stable_baselines3.__version__}, {torch.get_num_threads()} torch threads"
+    )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--threads", type=int, default=None, help="torch.set_num_threads")
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--start-steps", type=int, default=2_000)
+    parser.add_argument("--learn-steps", type=int, default=3_000)
+    parser.add_argument("--update-seconds", type=float, default=3.0)
+    parser.add_argument("--candidates", default=",".join(CANDIDATES))
+    parser.add_argument("--write", action="store_true", help="replace the RESULTS.md section")
+    args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    candidates = args.candidates.split(",")
+    info = machine()
+    print(info, flush=True)
+    peak = matmul_gflops(1024, 1024, 1024)
+    small = matmul_gflops(100, 400, 1200)
+    print(f"fp32 matmul: {peak:.0f} GFLOP/s (1024³), {small:.0f} (100×400 @ 400×1200)")
+
+    env_rate: dict[str, list[float]] = {c: [] for c in candidates}
+    upd_rate: dict[str, list[float]] = {c: [] for c in candidates}
+    train_rate: dict[str, list[float]] = {c: [] for c in candidates}
+    iso_rate: dict[str, list[float]] = {c: [] for c in candidates if c != "sb3_td3"}
+    runners: dict[str, Callable[[int], Measure]] = {
+        c: (
+            (lambda seed: run_sb3(args.start_steps, args.learn_steps, seed))
+            if c == "sb3_td3"
+            else (lambda seed, c=c: run_bipedbench(c, args.start_steps, args.learn_steps, seed))
+        )
+        for c in candidates
+    }
+    for r in range(args.rounds):
+        for c in candidates:
+            m = runners[c](r)
+            steps, updates = m.rates(args.start_steps)
+            env_rate[c].append(steps)
+            upd_rate[c].append(updates)
+            train_rate[c].append(m.train_updates / m.train_time)
+            line = f"round {r} {c}: {steps:.1f} env-steps/s, {updates:.1f} updates/s"
+            if c in iso_rate:
+                iso_rate[c].append(isolated_update_rate(c, args.update_seconds))
+                line += f", isolated update {iso_rate[c][-1]:.1f}/s"
+            print(line + f", load {os.getloadavg()[0]:.2f}", flush=True)
+    peak_end = matmul_gflops(1024, 1024, 1024)
+    print(f"fp32 matmul at the end: {peak_end:.0f} GFLOP/s")
+
+    med = statistics.median
+    sb3 = med(env_rate["sb3_td3"]) if "sb3_td3" in candidates else float("nan")
+    rows = [
+        "| agent | env-steps/s | × SB3 | updates/s (end-to-end) | updates/s in training "
+        "| isolated update/s | GFLOP/update | GFLOP/s | % of peak |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for c in candidates:
+        flops = update_flops(c)
+        rate = med(iso_rate[c]) if c in iso_rate else med(train_rate[c])
+        gflops = flops * rate / 1e9
+        iso = f"{med(iso_rate[c]):.1f}" if c in iso_rate else "— (in training)"
+        rows.append(
+            f"| {c} | {med(env_rate[c]):.1f} | {med(env_rate[c]) / sb3:.2f}× "
+            f"| {med(upd_rate[c]):.1f} | {med(train_rate[c]):.1f} | {iso} | {flops / 1e9:.3f} "
+            f"| {gflops:.1f} | {100 * gflops / peak:.0f} % |"
+        )
+    table = "\n".join(rows)
+    print(table)
+    if args.write:
+        command = "python benchmarks/train_throughput.py " + " ".join(sys.argv[1:])
+        section = "\n".join(
+            [
+                MARK_START,
+                "## Training throughput",
+                "",
+                f"Command: `{command.strip()}`. Machine: {info}.",
+                f"fp32 matmul peak in this run: {peak:.0f} GFLOP/s (1024³; {peak_end:.0f} at "
+                f"the end), {small:.0f} GFLOP/s for 100×400 @ 400×1200. Medians of "
+                f"{args.rounds} alternating rounds, {args.start_steps} random + "
+                f"{args.learn_steps} learning steps each. SB3's GFLOP/s uses its updates/s "
+                "in training (sampling included), the others their isolated update rate.",
+                "",
+                table,
+                MARK_END,
+            ]
+        )
+        text = RESULTS.read_text()
+        if MARK_START in text:
+            head, rest = text.split(MARK_START, 1)
+            text = head + section + rest.split(MARK_END, 1)[1]
+        else:
+            text = text.rstrip("\n") + "\n\n" + section + "\n"
+        RESULTS.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
