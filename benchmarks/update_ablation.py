@@ -1,0 +1,107 @@
+"""Benchmark: what each update optimisation gains, switched off one at a time.
+
+Isolated updates (fixed batch of 100, paper sizes), variants in alternating rounds::
+
+    python benchmarks/update_ablation.py --threads 1
+
+Variants are made by swapping module-level helpers back to the straightforward version:
+``frozen`` → no-op (the actor step then also computes the critics' weight gradients), and
+``gru_last`` → ``nn.GRU`` (generic RNN, hidden matmul at step 1 from h0 = 0 included).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+
+import bipedbench.agents.atd3 as atd3_mod
+import bipedbench.agents.atd3_rnn as rnn_mod
+import bipedbench.agents.td3 as td3_mod
+from bipedbench.agents import get_agent
+from bipedbench.agents.common import Batch
+
+sys.path.insert(0, str(Path(__file__).parent))
+from flops import update_flops  # noqa: E402
+
+ORIGINAL = {"frozen": td3_mod.frozen, "gru_last": rnn_mod.gru_last}
+
+
+def _no_freeze(params: Any) -> contextlib.AbstractContextManager[None]:
+    return contextlib.nullcontext()
+
+
+def _nn_gru(gru: torch.nn.GRU, obs: torch.Tensor) -> torch.Tensor:
+    return gru(obs)[0][:, -1]
+
+
+VARIANTS: dict[str, tuple[str, bool, bool]] = {
+    # name: (agent, frozen critics, unrolled GRU)
+    "td3 plain": ("td3", False, True),
+    "td3 frozen critics": ("td3", True, True),
+    "atd3 plain": ("atd3", False, True),
+    "atd3 frozen critics": ("atd3", True, True),
+    "atd3_rnn nn.GRU (straightforward)": ("atd3_rnn", False, False),
+    "atd3_rnn nn.GRU + frozen critics": ("atd3_rnn", True, False),
+    "atd3_rnn unrolled GRU": ("atd3_rnn", False, True),
+    "atd3_rnn unrolled GRU + frozen critics (default)": ("atd3_rnn", True, True),
+}
+
+
+def rate(agent: str, frozen: bool, unrolled: bool, seconds: float) -> float:
+    """Isolated updates/s with the given helpers swapped in."""
+    freeze = ORIGINAL["frozen"] if frozen else _no_freeze
+    for mod in (td3_mod, atd3_mod, rnn_mod):
+        mod.frozen = freeze  # type: ignore[assignment]
+    rnn_mod.gru_last = ORIGINAL["gru_last"] if unrolled else _nn_gru  # type: ignore[assignment]
+    cls = get_agent(agent)
+    torch.manual_seed(0)
+    model = cls(22, 6, cls.config_class(), torch.device("cpu"))
+    w = model.window
+    b = Batch(
+        torch.randn(100, w, 22),
+        torch.rand(100, 6) * 2 - 1,
+        torch.randn(100),
+        torch.randn(100, w, 22),
+        torch.ones(100),
+    )
+    for _ in range(10):
+        model.update(b)
+    n, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        model.update(b)
+        n += 1
+    return n / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--threads", type=int, default=None)
+    parser.add_argument("--rounds", type=int, default=2)
+    parser.add_argument("--seconds", type=float, default=3.0)
+    args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    results: dict[str, list[float]] = {name: [] for name in VARIANTS}
+    for _ in range(args.rounds):
+        for name, (agent, frozen, unrolled) in VARIANTS.items():
+            results[name].append(rate(agent, frozen, unrolled, args.seconds))
+    print(f"{torch.get_num_threads()} threads, medians of {args.rounds} alternating rounds")
+    print("| variant | updates/s | GFLOP/s (useful) | × first variant of the agent |")
+    print("|---|---|---|---|")
+    first: dict[str, float] = {}
+    for name, (agent, _, _) in VARIANTS.items():
+        r = statistics.median(results[name])
+        first.setdefault(agent, r)
+        gflops = update_flops(agent) * r / 1e9
+        print(f"| {name} | {r:.1f} | {gflops:.1f} | {r / first[agent]:.2f}× |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,137 @@
+"""The optimised updates against a plain reference implementation on the same batch.
+
+The reference is written the straightforward way: ``nn.GRU`` for the recurrent networks,
+autograd through everything (the critics' weight gradients are computed in the actor step
+and then discarded), unfused Adam, a parameter-by-parameter Polyak update. The optimised
+update (unrolled GRU from h0 = 0, frozen critics in the actor step, fused Adam,
+``_foreach_lerp_``) must produce the same losses, gradients and parameters.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import pytest
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from bipedbench.agents import ATD3, ATD3RNN, TD3, ATD3Config, ATD3RNNConfig, TD3Config
+from bipedbench.agents.common import Batch
+
+_MODULES = ("actor", "q1", "q2", "actor_target", "q1_target", "q2_target")
+
+
+def _actor(agent: Any, net: nn.Module, obs: torch.Tensor) -> torch.Tensor:
+    if isinstance(agent, ATD3RNN):
+        return net.head(net.gru(obs)[0][:, -1])
+    return net(obs[:, -1])
+
+
+def _critic(agent: Any, net: nn.Module, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+    if isinstance(agent, ATD3RNN):
+        features = torch.cat([net.gru(obs)[0][:, -1], net.action(action)], dim=-1)
+        return net.head(features).squeeze(-1)
+    return net(obs[:, -1], action)
+
+
+class Reference:
+    """A plain TD3/ATD3/ATD3_RNN update on a copy of ``agent``'s networks."""
+
+    def __init__(self, agent: Any) -> None:
+        self.agent = agent
+        self.nets = {name: copy.deepcopy(getattr(agent, name)) for name in _MODULES}
+        cfg = agent.config
+        self.actor_opt = torch.optim.Adam(
+            self.nets["actor"].parameters(), lr=cfg.actor_lr, foreach=False
+        )
+        critic_params = [*self.nets["q1"].parameters(), *self.nets["q2"].parameters()]
+        self.critic_opt = torch.optim.Adam(critic_params, lr=cfg.critic_lr, foreach=False)
+        self.updates = agent.updates
+
+    def update(self, b: Batch) -> dict[str, torch.Tensor]:
+        cfg, n, ag = self.agent.config, self.nets, self.agent
+        beta = getattr(cfg, "beta", None)
+        with torch.no_grad():
+            noise = (torch.randn_like(b.action) * cfg.policy_noise).clamp(
+                -cfg.noise_clip, cfg.noise_clip
+            )
+            next_a = (_actor(ag, n["actor_target"], b.next_obs) + noise).clamp(-1.0, 1.0)
+            q_next = torch.min(
+                _critic(ag, n["q1_target"], b.next_obs, next_a),
+                _critic(ag, n["q2_target"], b.next_obs, next_a),
+            )
+            y = b.reward + cfg.gamma * b.not_done * q_next
+        q1 = _critic(ag, n["q1"], b.obs, b.action)
+        q2 = _critic(ag, n["q2"], b.obs, b.action)
+        critic_loss = F.mse_loss(q1, y) + F.mse_loss(q2, y)
+        if beta is not None:
+            critic_loss = critic_loss - beta * F.mse_loss(q1, q2)
+        self.critic_opt.zero_grad()
+        critic_loss.backward()
+        critic_grads = [p.grad.clone() for p in self.critic_opt.param_groups[0]["params"]]
+        self.critic_opt.step()
+        out = {"critic_loss": critic_loss.detach(), "critic_grads": critic_grads}
+        self.updates += 1
+        if self.updates % cfg.policy_delay == 0:
+            pi = _actor(ag, n["actor"], b.obs)
+            if beta is None:
+                actor_loss = -_critic(ag, n["q1"], b.obs, pi).mean()
+            else:
+                q1_pi, q2_pi = _critic(ag, n["q1"], b.obs, pi), _critic(ag, n["q2"], b.obs, pi)
+                actor_loss = -(0.5 * (q1_pi + q2_pi)).mean()
+            self.actor_opt.zero_grad()
+            actor_loss.backward()
+            self.actor_opt.step()
+            with torch.no_grad():
+                for name in ("actor", "q1", "q2"):
+                    pairs = zip(n[f"{name}_target"].parameters(), n[name].parameters())
+                    for target, source in pairs:
+                        target.mul_(1.0 - cfg.tau).add_(cfg.tau * source)
+            out["actor_loss"] = actor_loss.detach()
+            out["actor_grads"] = [p.grad.clone() for p in n["actor"].parameters()]
+        return out
+
+
+def _batch(window: int, n: int = 100) -> Batch:
+    g = torch.Generator().manual_seed(1)
+    return Batch(
+        obs=torch.randn(n, window, 22, generator=g),
+        action=torch.rand(n, 6, generator=g) * 2 - 1,
+        reward=torch.randn(n, generator=g),
+        next_obs=torch.randn(n, window, 22, generator=g),
+        not_done=(torch.rand(n, generator=g) > 0.1).float(),
+    )
+
+
+TOL = {"rtol": 1e-5, "atol": 1e-6}
+
+
+@pytest.mark.parametrize(
+    ("cls", "config"),
+    [(TD3, TD3Config()), (ATD3, ATD3Config()), (ATD3RNN, ATD3RNNConfig())],
+    ids=["td3", "atd3", "atd3_rnn"],
+)
+def test_optimised_update_equals_the_plain_reference(cls: type, config: Any) -> None:
+    torch.manual_seed(0)
+    agent = cls(22, 6, config, torch.device("cpu"))
+    agent.updates = 1  # so the first update includes the delayed actor step
+    ref = Reference(agent)
+    batch = _batch(agent.window)
+    for step in range(3):  # actor step, critic only, actor step
+        torch.manual_seed(100 + step)
+        metrics = agent.update(batch)
+        torch.manual_seed(100 + step)
+        expected = ref.update(batch)
+        torch.testing.assert_close(metrics["critic_loss"], expected["critic_loss"], **TOL)
+        grads = [p.grad for p in agent.critic_params]
+        torch.testing.assert_close(grads, expected["critic_grads"], **TOL)
+        assert ("actor_loss" in metrics) == ("actor_loss" in expected)
+        if "actor_loss" in expected:
+            torch.testing.assert_close(metrics["actor_loss"], expected["actor_loss"], **TOL)
+            actor_grads = [p.grad for p in agent.actor.parameters()]
+            torch.testing.assert_close(actor_grads, expected["actor_grads"], **TOL)
+        for name in _MODULES:
+            got = list(getattr(agent, name).parameters())
+            torch.testing.assert_close(got, list(ref.nets[name].parameters()), **TOL)
