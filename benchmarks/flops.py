@@ -14,13 +14,14 @@ projections (D → 3H) and T − 1 hidden projections (H → 3H).
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 
 
 def _mlp(sizes: Sequence[int], weights: bool, first_input_grad: bool) -> float:
     """FLOPs per sample of a forward (+ backward) pass through an MLP of ``sizes``."""
     total = 0.0
-    for i, (n_in, n_out) in enumerate(zip(sizes[:-1], sizes[1:], strict=True)):
+    for i, (n_in, n_out) in enumerate(itertools.pairwise(sizes)):
         f = 2.0 * n_in * n_out
         total += f * (1 + weights)  # forward (+ weight gradient)
         total += f if (first_input_grad or i > 0) else 0.0  # input gradient
@@ -28,7 +29,7 @@ def _mlp(sizes: Sequence[int], weights: bool, first_input_grad: bool) -> float:
 
 
 def _fwd(sizes: Sequence[int]) -> float:
-    return sum(2.0 * a * b for a, b in zip(sizes[:-1], sizes[1:], strict=True))
+    return sum(2.0 * a * b for a, b in itertools.pairwise(sizes))
 
 
 def _gru(d: int, h: int, t: int, train: bool) -> float:

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from flops import update_flops  # noqa: E402
+from flops import update_flops
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"
 CANDIDATES = ("td3", "atd3", "atd3_rnn", "sb3_td3")

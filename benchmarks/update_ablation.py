@@ -28,7 +28,7 @@ from bipedbench.agents import get_agent
 from bipedbench.agents.common import Batch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from flops import update_flops  # noqa: E402
+from flops import update_flops
 
 ORIGINAL = {"frozen": td3_mod.frozen, "gru_last": rnn_mod.gru_last}
 

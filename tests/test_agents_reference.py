@@ -86,7 +86,7 @@ class Reference:
             self.actor_opt.step()
             with torch.no_grad():
                 for name in ("actor", "q1", "q2"):
-                    pairs = zip(n[f"{name}_target"].parameters(), n[name].parameters())
+                    pairs = zip(n[f"{name}_target"].parameters(), n[name].parameters(), strict=True)
                     for target, source in pairs:
                         target.mul_(1.0 - cfg.tau).add_(cfg.tau * source)
             out["actor_loss"] = actor_loss.detach()
@@ -106,6 +106,9 @@ def _batch(window: int, n: int = 100) -> Batch:
 
 
 TOL = {"rtol": 1e-5, "atol": 1e-6}
+# Adam divides by √v: where a gradient is tiny, float-rounding differences between the GRU
+# implementations change that parameter's step by up to a few % of one lr-sized step (1e-3).
+PARAM_TOL = {"rtol": 1e-5, "atol": 2e-5}
 
 
 @pytest.mark.parametrize(
@@ -134,4 +137,4 @@ def test_optimised_update_equals_the_plain_reference(cls: type, config: Any) -> 
             torch.testing.assert_close(actor_grads, expected["actor_grads"], **TOL)
         for name in _MODULES:
             got = list(getattr(agent, name).parameters())
-            torch.testing.assert_close(got, list(ref.nets[name].parameters()), **TOL)
+            torch.testing.assert_close(got, list(ref.nets[name].parameters()), **PARAM_TOL)
