@@ -198,8 +198,12 @@ def run(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
     threads: Annotated[
         int | None,
-        typer.Option(help="Torch CPU threads (default: torch's; use 1 on a busy machine)."),
-    ] = None,
+        typer.Option(
+            help="Torch CPU threads (default 1: these small networks gain ≈25 % from a second "
+            "thread on an idle machine but run ≈30× slower when another process holds a core; "
+            "benchmarks/RESULTS.md)."
+        ),
+    ] = 1,
 ) -> None:
     """Train an agent (default: the paper's Walker2d run on PyBullet).
 
@@ -287,7 +291,7 @@ def eval_(
     seed: Annotated[int | None, typer.Option(help="Seed (default: the run's).")] = None,
     device: Annotated[str, typer.Option(help="auto, cpu, cuda[:N].")] = "auto",
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
-    threads: Annotated[int | None, typer.Option(help="Torch CPU threads.")] = None,
+    threads: Annotated[int | None, typer.Option(help="Torch CPU threads.")] = 1,
 ) -> None:
     """Re-evaluate a saved policy (deterministic, test reward r^d), e.g. on the other backend."""
     from bipedbench.training.environment import gym_id, make_env
