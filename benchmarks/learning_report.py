@@ -1,0 +1,122 @@
+"""Learning-curve report of paper-budget training runs, beside the paper's figures.
+
+Reads the run directories written by ``bipedbench run`` (started, e.g., with
+``benchmarks/train_agents.py run ...``), copies each run's ``config.json`` and
+``evaluations.csv`` into ``benchmarks/runs/<name>/`` (so the data lives in the repo), draws
+``benchmarks/learning_curves.png`` and, with ``--write``, replaces the ``learning`` section
+of ``benchmarks/RESULTS.md``::
+
+    python benchmarks/learning_report.py runs/td3-walker2d-mujoco-s0 runs/atd3_rnn-... --write
+
+A run that was stopped early is reported as far as it got, with the command that finishes
+it (``bipedbench run --resume DIR``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+HERE = Path(__file__).parent
+RESULTS = HERE / "RESULTS.md"
+START, END = "<!-- learning:start -->", "<!-- learning:end -->"
+
+# SPEC §4: highest test reward, mean ± SD over 5 seeds, Roboschool Walker2d (PyBullet), 0.3 M steps.
+PAPER_WALKER2D = {
+    "td3": "1592.06 ± 578.32 (TD3 + r^d)",
+    "atd3": "1994.40 ± 147.55 (ATD3 + r^d + r̂^g)",
+    "atd3_rnn": "2280.06 ± 71.46 (ATD3_RNN + r^d + r̂^g)",
+}
+
+
+def read_run(run_dir: Path) -> tuple[dict, list[dict[str, float]]]:
+    config = json.loads((run_dir / "config.json").read_text())["run"]
+    with (run_dir / "evaluations.csv").open() as f:
+        rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    return config, rows
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="run directories")
+    parser.add_argument("--write", action="store_true", help="update benchmarks/RESULTS.md")
+    args = parser.parse_args()
+
+    lines = [
+        "| run | env | reward | steps done / planned | best eval (step) | last eval | wall time "
+        "| paper (Walker2d, 0.3 M, 5 seeds) |",
+        "|---|---|---|---:|---:|---:|---:|---|",
+    ]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for run_dir in args.runs:
+        config, rows = read_run(run_dir)
+        name = run_dir.name
+        dest = HERE / "runs" / name
+        dest.mkdir(parents=True, exist_ok=True)
+        for f in ("config.json", "evaluations.csv"):
+            shutil.copyfile(run_dir / f, dest / f)
+        env = config["env"]
+        env_name = env.get("env") or f"{env['robot']} on {env['backend']}"
+        planned = config["train"]["steps"]
+        best = max(rows, key=lambda r: r["mean_return"])
+        last = rows[-1]
+        paper = PAPER_WALKER2D.get(config["agent"], "—") if env.get("robot") == "walker2d" else "—"
+        lines.append(
+            f"| {name} | {env_name} | {config['reward']} | {int(last['step']):,} / {planned:,} | "
+            f"{best['mean_return']:.1f} ± {best['std_return']:.1f} ({int(best['step']):,}) | "
+            f"{last['mean_return']:.1f} | {last['wall_time'] / 60:.0f} min | {paper} |"
+        )
+        ax.plot(
+            [r["step"] for r in rows],
+            [r["mean_return"] for r in rows],
+            label=f"{config['agent']} ({env_name})",
+        )
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("mean evaluation return (10 episodes, r^d)")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(HERE / "learning_curves.png", dpi=110)
+
+    report = "\n".join(
+        [
+            START,
+            "## Learning (paper-budget runs)",
+            "",
+            "Command: `python benchmarks/learning_report.py "
+            + " ".join(str(p) for p in args.runs)
+            + " --write`; each run was started with "
+            "`bipedbench run --backend mujoco --robot walker2d --agent AGENT --seed 0 "
+            "--steps 300000 --threads 1 --no-progress --out DIR` and, if stopped early, "
+            "finishes with `bipedbench run --resume DIR`. Data: `benchmarks/runs/`; curves: "
+            "`benchmarks/learning_curves.png`.",
+            "",
+            "One seed each, on bipedbench's MuJoCo Walker2d, default reward — the paper's numbers"
+            " come from Roboschool (PyBullet) with 5 seeds and, for ATD3 and ATD3_RNN, the gait"
+            " reward; they are shown for orientation, not as a like-for-like comparison.",
+            "",
+            *lines,
+            END,
+        ]
+    )
+    print(report)
+    if args.write:
+        text = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
+        if START in text:
+            before, rest = text.split(START, 1)
+            text = before + report + rest.split(END, 1)[1]
+        else:
+            text = text.rstrip() + "\n\n" + report + "\n"
+        RESULTS.write_text(text)
+
+
+if __name__ == "__main__":
+    main()
