@@ -93,8 +93,11 @@ def machine() -> str:
     import mujoco
     import pybullet
 
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     return (
-        f"{cpu}, {os.cpu_count()} logical CPUs; Python {platform.python_version()}, "
+        f"{cpu}, {os.cpu_count()} logical CPUs, load average {load} at the start "
+        "(other processes share the machine: compare ratios within one run); "
+        f"Python {platform.python_version()}, "
         f"mujoco {mujoco.__version__}, pybullet {pybullet.getAPIVersion()}, "
         f"gymnasium {gym.__version__}, bipedbench {bipedbench.__version__}"
     )
