@@ -22,12 +22,12 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from results_file import update_results
 
 import bipedbench
 from bipedbench.backends import make_backend
 from bipedbench.robots.registry import ROBOTS
 
-RESULTS = Path(__file__).with_name("RESULTS.md")
 START, END = "<!-- env_throughput:start -->", "<!-- env_throughput:end -->"
 
 
@@ -150,13 +150,7 @@ def main() -> None:
     )
     print(report)
     if args.write:
-        text = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
-        if START in text:
-            before, rest = text.split(START, 1)
-            text = before + report + rest.split(END, 1)[1]
-        else:
-            text = text.rstrip() + "\n\n" + report + "\n"
-        RESULTS.write_text(text)
+        update_results(report, START, END)
 
 
 if __name__ == "__main__":

@@ -24,9 +24,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
+from results_file import update_results
 
 HERE = Path(__file__).parent
-RESULTS = HERE / "RESULTS.md"
 START, END = "<!-- learning:start -->", "<!-- learning:end -->"
 
 # SPEC §4: highest test reward, mean ± SD over 5 seeds, Roboschool Walker2d (PyBullet), 0.3 M steps.
@@ -109,13 +109,7 @@ def main() -> None:
     )
     print(report)
     if args.write:
-        text = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
-        if START in text:
-            before, rest = text.split(START, 1)
-            text = before + report + rest.split(END, 1)[1]
-        else:
-            text = text.rstrip() + "\n\n" + report + "\n"
-        RESULTS.write_text(text)
+        update_results(report, START, END)
 
 
 if __name__ == "__main__":

@@ -23,11 +23,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from results_file import update_results
 
 from bipedbench.rerun_log import log_rollout
 from bipedbench.rollout import make_env, make_policy, run_rollout
 
-RESULTS = Path(__file__).with_name("RESULTS.md")
 START, END = "<!-- rerun_overhead:start -->", "<!-- rerun_overhead:end -->"
 HEADING = "## Rerun logging overhead"
 
@@ -132,14 +132,7 @@ def main() -> None:
         "full-length evaluation episodes are where the budget applies.\n"
         f"{END}"
     )
-    text = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
-    if START in text:
-        head, rest = text.split(START, 1)
-        text = head + section + rest.split(END, 1)[1]
-    else:
-        text = text.rstrip("\n") + "\n\n" + section + "\n"
-    RESULTS.write_text(text)
-    print(f"updated {RESULTS}")
+    print(f"updated {update_results(section, START, END)}")
 
 
 if __name__ == "__main__":

@@ -36,10 +36,10 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
 from flops import update_flops
+from results_file import update_results
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"
 CANDIDATES = ("td3", "atd3", "atd3_rnn", "sb3_td3")
-RESULTS = Path(__file__).parent / "RESULTS.md"
 MARK_START, MARK_END = "<!-- train_throughput:start -->", "<!-- train_throughput:end -->"
 
 
@@ -286,13 +286,7 @@ def main() -> None:
                 MARK_END,
             ]
         )
-        text = RESULTS.read_text()
-        if MARK_START in text:
-            head, rest = text.split(MARK_START, 1)
-            text = head + section + rest.split(MARK_END, 1)[1]
-        else:
-            text = text.rstrip("\n") + "\n\n" + section + "\n"
-        RESULTS.write_text(text)
+        update_results(section, MARK_START, MARK_END)
 
 
 if __name__ == "__main__":
