@@ -505,3 +505,61 @@ def test_shaper_terminates_on_double_support_and_needs_info() -> None:
     assert not shaper.step(1.0, info_of(np.ones(2, bool), np.zeros(6))).terminate
     with pytest.raises(KeyError):
         shaper.step(1.0, {"joint_angles": np.zeros(6)})
+
+
+@PROPERTY
+@given(
+    st.lists(episodes(), min_size=1, max_size=3),
+    small_params(),
+    st.integers(10, 900),
+    st.integers(0, 899),
+    st.integers(0, 2**32 - 1),
+)
+def test_the_real_replay_buffer_holds_the_offline_rewards_wherever_it_wraps(
+    eps: list[tuple[np.ndarray, np.ndarray]],
+    params: GaitRewardParams,
+    capacity: int,
+    prefill: int,
+    seed: int,
+) -> None:
+    """The same property with bipedbench's ReplayBuffer, fed as the Trainer feeds it
+    (one observation slot per step plus one per episode end; corrections via the ids
+    that ``add`` returned)."""
+    from bipedbench.training.buffer import ReplayBuffer
+
+    rng = np.random.default_rng(seed)
+    shaper = GaitRewardShaper(TERMS, params, offset=-0.5)
+    buffer = ReplayBuffer(capacity + 2, obs_dim=1, act_dim=1)
+    zero = np.zeros(1)
+    buffer.start_episode(zero)
+    for k in range(prefill % capacity):  # moves the wrap point
+        buffer.add(zero, 0.0, zero, terminated=False, truncated=k % 50 == 49)
+        if k % 50 == 49:
+            buffer.start_episode(zero)
+    if buffer._current >= 0:
+        buffer.add(zero, 0.0, zero, terminated=False, truncated=True)
+    for contacts, angles in eps:
+        if len(contacts) == 0:
+            continue
+        env_rewards = rng.normal(size=len(contacts))
+        shaper.reset()
+        buffer.start_episode(zero)
+        ids: list[int] = []
+        for t in range(len(contacts)):
+            shaped = shaper.step(env_rewards[t], info_of(contacts[t], angles[t]))
+            last = t == len(contacts) - 1 or shaped.terminate
+            ids.append(buffer.add(zero, shaped.reward, zero, bool(shaped.terminate), last))
+            steps, deltas = shaped.corrections
+            if len(steps):
+                buffer.add_to_rewards(np.asarray(ids)[steps], deltas)
+            if shaped.terminate:
+                break
+        steps, deltas = shaper.end_episode()
+        if len(steps):
+            buffer.add_to_rewards(np.asarray(ids)[steps], deltas)
+        offline = gait_rewards(contacts, angles, **vars(params))
+        expected = env_rewards[: len(ids)] - 0.5 + offline.total()[: len(ids)]
+        ids_arr = np.asarray(ids)
+        live = ids_arr >= buffer.next_id - buffer.capacity
+        got = buffer.reward[ids_arr[live] % buffer.capacity]
+        np.testing.assert_allclose(got, expected[live], rtol=1e-5, atol=1e-5)  # float32 storage
