@@ -100,43 +100,8 @@ class ATD3:
         return self.actor(obs)[0].cpu().numpy()
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        cfg = self.config
-        obs, next_obs = batch.obs[:, -1], batch.next_obs[:, -1]
-        with torch.no_grad():
-            next_action = target_policy_action(
-                self.actor_target, next_obs, batch.action, cfg.policy_noise, cfg.noise_clip
-            )
-            y = td3_target(
-                batch.reward,
-                batch.not_done,
-                self.q1_target(next_obs, next_action),
-                self.q2_target(next_obs, next_action),
-                cfg.gamma,
-            )
-        q1, q2 = self.q1(obs, batch.action), self.q2(obs, batch.action)
-        critic_loss = atd3_critic_loss(q1, q2, y, cfg.beta)
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        self.critic_opt.step()
-        metrics = {
-            "critic_loss": critic_loss.detach(),
-            "q_mean": (0.5 * (q1 + q2)).detach().mean(),
-            "q_gap": (q1 - q2).detach().abs().mean(),
-        }
-
-        self.updates += 1
-        if self.updates % cfg.policy_delay == 0:
-            with frozen(self.critic_params):
-                pi = self.actor(obs)
-                actor_loss = atd3_actor_loss(self.q1(obs, pi), self.q2(obs, pi))
-                self.actor_opt.zero_grad(set_to_none=True)
-                actor_loss.backward()
-            self.actor_opt.step()
-            soft_update(self.actor_target, self.actor, cfg.tau)
-            soft_update(self.q1_target, self.q1, cfg.tau)
-            soft_update(self.q2_target, self.q2, cfg.tau)
-            metrics["actor_loss"] = actor_loss.detach()
-        return metrics
+        # MLPs see the newest observation of each window.
+        return atd3_update(self, batch, batch.obs[:, -1], batch.next_obs[:, -1])
 
     def state_dict(self) -> dict[str, Any]:
         return {**modules_state(self, _MODULES), "updates": self.updates}
@@ -144,6 +109,53 @@ class ATD3:
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         load_modules_state(self, state, _MODULES)
         self.updates = int(state["updates"])
+
+
+def atd3_update(
+    agent: Any, batch: Batch, obs: torch.Tensor, next_obs: torch.Tensor
+) -> dict[str, torch.Tensor]:
+    """One ATD3 update of ``agent``'s networks, fed ``obs``/``next_obs`` as they expect them
+    (the newest observation for MLPs, whole windows for ATD3_RNN's GRUs).
+
+    Critics: adversarial loss on the clipped double-Q target; every ``policy_delay`` updates
+    the actor ascends the mean of both critics and the targets follow softly.
+    """
+    cfg = agent.config
+    with torch.no_grad():
+        next_action = target_policy_action(
+            agent.actor_target, next_obs, batch.action, cfg.policy_noise, cfg.noise_clip
+        )
+        y = td3_target(
+            batch.reward,
+            batch.not_done,
+            agent.q1_target(next_obs, next_action),
+            agent.q2_target(next_obs, next_action),
+            cfg.gamma,
+        )
+    q1, q2 = agent.q1(obs, batch.action), agent.q2(obs, batch.action)
+    critic_loss = atd3_critic_loss(q1, q2, y, cfg.beta)
+    agent.critic_opt.zero_grad(set_to_none=True)
+    critic_loss.backward()
+    agent.critic_opt.step()
+    metrics = {
+        "critic_loss": critic_loss.detach(),
+        "q_mean": (0.5 * (q1 + q2)).detach().mean(),
+        "q_gap": (q1 - q2).detach().abs().mean(),
+    }
+
+    agent.updates += 1
+    if agent.updates % cfg.policy_delay == 0:
+        with frozen(agent.critic_params):
+            pi = agent.actor(obs)
+            actor_loss = atd3_actor_loss(agent.q1(obs, pi), agent.q2(obs, pi))
+            agent.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+        agent.actor_opt.step()
+        soft_update(agent.actor_target, agent.actor, cfg.tau)
+        soft_update(agent.q1_target, agent.q1, cfg.tau)
+        soft_update(agent.q2_target, agent.q2, cfg.tau)
+        metrics["actor_loss"] = actor_loss.detach()
+    return metrics
 
 
 _MODULES = (

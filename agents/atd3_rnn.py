@@ -24,18 +24,14 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
-from bipedbench.agents.atd3 import atd3_actor_loss, atd3_critic_loss
+from bipedbench.agents.atd3 import atd3_update
 from bipedbench.agents.common import (
     Batch,
-    frozen,
     load_modules_state,
     make_adam,
     modules_state,
     obs_tensor,
-    soft_update,
-    target_policy_action,
 )
-from bipedbench.agents.td3 import td3_target
 
 
 @dataclass
@@ -153,43 +149,8 @@ class ATD3RNN:
         return self.actor(obs_tensor(obs_window, self.device))[0].cpu().numpy()
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
-        cfg = self.config
-        obs, next_obs = batch.obs, batch.next_obs  # (B, T, obs_dim) windows
-        with torch.no_grad():
-            next_action = target_policy_action(
-                self.actor_target, next_obs, batch.action, cfg.policy_noise, cfg.noise_clip
-            )
-            y = td3_target(
-                batch.reward,
-                batch.not_done,
-                self.q1_target(next_obs, next_action),
-                self.q2_target(next_obs, next_action),
-                cfg.gamma,
-            )
-        q1, q2 = self.q1(obs, batch.action), self.q2(obs, batch.action)
-        critic_loss = atd3_critic_loss(q1, q2, y, cfg.beta)
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        self.critic_opt.step()
-        metrics = {
-            "critic_loss": critic_loss.detach(),
-            "q_mean": (0.5 * (q1 + q2)).detach().mean(),
-            "q_gap": (q1 - q2).detach().abs().mean(),
-        }
-
-        self.updates += 1
-        if self.updates % cfg.policy_delay == 0:
-            with frozen(self.critic_params):
-                pi = self.actor(obs)
-                actor_loss = atd3_actor_loss(self.q1(obs, pi), self.q2(obs, pi))
-                self.actor_opt.zero_grad(set_to_none=True)
-                actor_loss.backward()
-            self.actor_opt.step()
-            soft_update(self.actor_target, self.actor, cfg.tau)
-            soft_update(self.q1_target, self.q1, cfg.tau)
-            soft_update(self.q2_target, self.q2, cfg.tau)
-            metrics["actor_loss"] = actor_loss.detach()
-        return metrics
+        # ATD3's losses, with the GRUs reading whole (B, T, obs_dim) windows.
+        return atd3_update(self, batch, batch.obs, batch.next_obs)
 
     def state_dict(self) -> dict[str, Any]:
         return {**modules_state(self, _MODULES), "updates": self.updates}
