@@ -101,11 +101,77 @@ class MLPCritic(nn.Module):
         return self.net(torch.cat([obs, action], dim=-1)).squeeze(-1)
 
 
+class LeanFusedAdam(torch.optim.Adam):
+    """``torch.optim.Adam(fused=True)`` with the per-step Python work cut to one kernel call.
+
+    ``Adam.step`` re-groups the tensors by device and dtype, runs hooks and a profiler range
+    on every call: ≈ 0.1–0.3 ms, 5 % of a TD3 update on a CPU (benchmarks/RESULTS.md). With
+    one parameter group this is not needed: after the first step (the stock one, which
+    creates the state) :meth:`step` calls the same fused kernel on cached lists. The state
+    and ``state_dict`` are Adam's, so checkpoints are interchangeable; whenever the fast path
+    does not apply (a closure, a missing gradient, several groups) the stock step runs.
+    """
+
+    def __init__(self, params: Iterable[nn.Parameter], lr: float) -> None:
+        super().__init__(params, lr=lr, fused=True)
+        self._cached: tuple[list[torch.Tensor], ...] | None = None
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        super().load_state_dict(state_dict)
+        self._cached = None  # the state tensors were replaced
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        if not set_to_none:
+            super().zero_grad(set_to_none=False)
+            return
+        for group in self.param_groups:
+            for p in group["params"]:
+                p.grad = None
+
+    @torch.no_grad()
+    def step(self, closure: Any = None) -> Any:  # type: ignore[override]
+        group = self.param_groups[0]
+        plain = group["amsgrad"] or group.get("decoupled_weight_decay", False)
+        if closure is not None or len(self.param_groups) != 1 or plain:
+            return super().step(closure)
+        params = group["params"]
+        grads = [p.grad for p in params]
+        if self._cached is None or any(g is None for g in grads):
+            out = super().step()
+            if all(p in self.state for p in params):
+                states = [self.state[p] for p in params]
+                self._cached = tuple(
+                    [s[key] for s in states] for key in ("exp_avg", "exp_avg_sq", "step")
+                )
+            return out
+        exp_avgs, exp_avg_sqs, steps = self._cached
+        beta1, beta2 = group["betas"]
+        torch._foreach_add_(steps, 1)
+        torch._fused_adam_(
+            params,
+            grads,  # type: ignore[arg-type]
+            exp_avgs,
+            exp_avg_sqs,
+            [],
+            steps,
+            amsgrad=False,
+            lr=group["lr"],
+            beta1=beta1,
+            beta2=beta2,
+            weight_decay=group["weight_decay"],
+            eps=group["eps"],
+            maximize=group["maximize"],
+            grad_scale=None,
+            found_inf=None,
+        )
+        return None
+
+
 def make_adam(params: Iterable[nn.Parameter], lr: float) -> torch.optim.Adam:
-    """Adam with the fused kernel (one kernel for all parameters) where torch offers it."""
+    """Adam with the fused kernel (:class:`LeanFusedAdam`) where torch offers it."""
     params = list(params)
     try:
-        return torch.optim.Adam(params, lr=lr, fused=True)
+        return LeanFusedAdam(params, lr)
     except (RuntimeError, ValueError):  # fused unsupported for this device/dtype
         return torch.optim.Adam(params, lr=lr)
 

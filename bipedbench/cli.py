@@ -188,6 +188,16 @@ def run(
         int | None, typer.Option(help="Checkpoint every N steps (default: --eval-every).")
     ] = None,
     device: Annotated[str, typer.Option(help="auto (cuda if available), cpu, cuda[:N].")] = "auto",
+    matmul_precision: Annotated[
+        str,
+        typer.Option(
+            help="highest (fp32, default), high (TF32 on CUDA) or medium (bf16 matmuls on CPUs "
+            "with AMX/avx512_bf16; TF32/bf16 on CUDA): faster, less exact (docs/training.md)."
+        ),
+    ] = "highest",
+    flush_denormal: Annotated[
+        bool, typer.Option(help="Flush denormal floats to zero (faster Adam on x86 CPUs).")
+    ] = True,
     log_rerun: Annotated[
         bool, typer.Option(help="Log each new best policy's evaluation episode to rerun/.")
     ] = False,
@@ -253,7 +263,16 @@ def run(
                 seed=seed,
                 log_rerun=log_rerun,
             )
-            config = RunConfig(agent, to_jsonable(agent_config), train, env_config, reward, device)
+            config = RunConfig(
+                agent,
+                to_jsonable(agent_config),
+                train,
+                env_config,
+                reward,
+                device,
+                matmul_precision=matmul_precision,
+                flush_denormal=flush_denormal,
+            )
             trainer = Trainer(config)
             stamp = time.strftime("%Y%m%d-%H%M%S")
             run_dir = out or Path("runs") / f"{agent}-{env_config.tag()}-s{seed}-{stamp}"

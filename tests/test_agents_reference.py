@@ -18,7 +18,7 @@ import torch.nn.functional as F
 from torch import nn
 
 from bipedbench.agents import ATD3, ATD3RNN, TD3, ATD3Config, ATD3RNNConfig, TD3Config
-from bipedbench.agents.common import Batch
+from bipedbench.agents.common import Batch, LeanFusedAdam
 
 _MODULES = ("actor", "q1", "q2", "actor_target", "q1_target", "q2_target")
 
@@ -138,3 +138,52 @@ def test_optimised_update_equals_the_plain_reference(cls: type, config: Any) -> 
         for name in _MODULES:
             got = list(getattr(agent, name).parameters())
             torch.testing.assert_close(got, list(ref.nets[name].parameters()), **PARAM_TOL)
+
+
+def _adam_pair() -> tuple[list[nn.Parameter], list[nn.Parameter]]:
+    torch.manual_seed(0)
+    net = nn.Sequential(nn.Linear(5, 7), nn.ReLU(), nn.Linear(7, 2))
+    twin = copy.deepcopy(net)
+    return list(net.parameters()), list(twin.parameters())
+
+
+def _adam_steps(opt: torch.optim.Optimizer, params: list[nn.Parameter], n: int, seed: int) -> None:
+    g = torch.Generator().manual_seed(seed)
+    for _ in range(n):
+        opt.zero_grad(set_to_none=True)
+        for p in params:
+            p.grad = torch.randn(p.shape, generator=g)
+        opt.step()
+
+
+def test_lean_fused_adam_is_bit_identical_to_torch_fused_adam() -> None:
+    lean_params, ref_params = _adam_pair()
+    lean, ref = LeanFusedAdam(lean_params, 1e-3), torch.optim.Adam(ref_params, 1e-3, fused=True)
+    _adam_steps(lean, lean_params, 5, seed=1)
+    _adam_steps(ref, ref_params, 5, seed=1)
+    assert lean._cached is not None  # steps 2–5 took the direct kernel call
+    for a, b in zip(lean_params, ref_params, strict=True):
+        assert torch.equal(a, b)
+    # The state dict is Adam's: it loads into a stock Adam and back, and both go on alike.
+    stock = torch.optim.Adam(ref_params, 1e-3, fused=True)
+    stock.load_state_dict(lean.state_dict())
+    reloaded = LeanFusedAdam(lean_params, 1e-3)
+    reloaded.load_state_dict(ref.state_dict())
+    _adam_steps(reloaded, lean_params, 3, seed=2)
+    _adam_steps(stock, ref_params, 3, seed=2)
+    for a, b in zip(lean_params, ref_params, strict=True):
+        assert torch.equal(a, b)
+    assert reloaded.state[lean_params[0]]["step"].item() == 8
+
+
+def test_lean_fused_adam_skips_parameters_without_gradients_like_adam() -> None:
+    lean_params, ref_params = _adam_pair()
+    lean, ref = LeanFusedAdam(lean_params, 1e-3), torch.optim.Adam(ref_params, 1e-3, fused=True)
+    _adam_steps(lean, lean_params, 2, seed=1)
+    _adam_steps(ref, ref_params, 2, seed=1)
+    for opt, params in ((lean, lean_params), (ref, ref_params)):
+        opt.zero_grad()
+        params[0].grad = torch.ones_like(params[0])  # the other parameters have no gradient
+        opt.step()
+    for a, b in zip(lean_params, ref_params, strict=True):
+        assert torch.equal(a, b)

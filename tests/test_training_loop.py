@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import os
 import signal
 import subprocess
@@ -192,3 +193,25 @@ def test_corrupt_checkpoint_is_a_clear_error(tmp_path: Path) -> None:
     ckpt.write_bytes(ckpt.read_bytes()[:1000])
     with pytest.raises(CheckpointError, match="corrupt"):
         Trainer(short_run(steps=400, start_steps=200, eval_every=200)).resume(tmp_path / "run")
+
+
+def test_trainer_applies_the_compute_settings() -> None:
+    import torch
+
+    tiny = torch.tensor([1e-39])  # a denormal float32
+    try:
+        Trainer(dataclasses.replace(short_run(), flush_denormal=False, matmul_precision="medium"))
+        assert (tiny * 1.0).item() != 0.0
+        assert torch.get_float32_matmul_precision() == "medium"
+        Trainer(short_run())  # the defaults
+        assert (tiny * 1.0).item() == 0.0
+        assert torch.get_float32_matmul_precision() == "highest"
+    finally:
+        torch.set_flush_denormal(False)
+        torch.set_float32_matmul_precision("highest")
+
+
+def test_unknown_matmul_precision_in_a_saved_config_is_a_clear_error() -> None:
+    config = RunConfig.from_dict({**short_run().to_dict(), "matmul_precision": "fp8"})
+    with pytest.raises(ValueError, match="matmul_precision must be one of highest, high, medium"):
+        Trainer(config)

@@ -82,6 +82,9 @@ class TrainConfig:
             raise ConfigError(f"seed must be ≥ 0, got {self.seed}")
 
 
+MATMUL_PRECISIONS = ("highest", "high", "medium")
+
+
 @dataclass
 class EnvConfig:
     """Which environment to train on: a bipedbench robot on a backend, or any Gymnasium id."""
@@ -114,9 +117,25 @@ class RunConfig:
     """Training reward spec (the test reward is always r^d)."""
     device: str = "auto"
     """Torch device: auto (cuda when available), cpu, cuda, cuda:N."""
+    matmul_precision: str = "highest"
+    """``torch.set_float32_matmul_precision`` for the run: highest (IEEE fp32, the default),
+    high (TF32 on CUDA; no effect on CPUs without TF32), medium (CPU: bf16 multiplies with fp32
+    accumulation through oneDNN on CPUs with AMX or avx512_bf16; CUDA: TF32/bf16)."""
+    flush_denormal: bool = True
+    """Flush denormal floats to zero (x86 FTZ/DAZ) in the training process. Adam's second
+    moments of inactive ReLU units decay into the denormal range, where each float operation
+    is far slower; only values below 1.2e-38 change."""
 
     def to_dict(self) -> dict[str, Any]:
         return to_jsonable(self)
+
+    def validate(self) -> None:
+        """Raises :class:`ConfigError` for an unknown matmul precision."""
+        if self.matmul_precision not in MATMUL_PRECISIONS:
+            raise ConfigError(
+                f"matmul_precision must be one of {', '.join(MATMUL_PRECISIONS)}, "
+                f"got {self.matmul_precision!r}"
+            )
 
     @classmethod
     def from_dict(cls, data: Any) -> RunConfig:

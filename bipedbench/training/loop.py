@@ -157,6 +157,7 @@ class Trainer:
     """
 
     def __init__(self, config: RunConfig) -> None:
+        config.validate()
         self.device = resolve_device(config.device)
         agent_cls = get_agent(config.agent)
         self.agent_config = from_dict(
@@ -171,6 +172,8 @@ class Trainer:
             env=env,
             reward=config.reward,
             device=config.device,
+            matmul_precision=config.matmul_precision,
+            flush_denormal=config.flush_denormal,
         )
         self.shaper = make_reward_shaper(config.reward)
         self.env = make_env(env)
@@ -180,6 +183,9 @@ class Trainer:
         self.obs_dim = self.env.observation_space.shape[0]
         self.act_dim = self.env.action_space.shape[0]
         self.scale = ActionScaler(self.env.action_space)
+        # Process-wide, like torch.set_num_threads: the settings hold for every update.
+        torch.set_float32_matmul_precision(config.matmul_precision)
+        torch.set_flush_denormal(config.flush_denormal)
         torch.manual_seed(train.seed)
         self.agent = agent_cls(self.obs_dim, self.act_dim, self.agent_config, self.device)
         self.buffer = ReplayBuffer(train.buffer_size, self.obs_dim, self.act_dim, self.agent.window)
