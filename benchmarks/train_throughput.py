@@ -39,7 +39,33 @@ from flops import update_flops
 from results_file import update_results
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"
-CANDIDATES = ("td3", "atd3", "atd3_rnn", "sb3_td3")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """What runs: a bipedbench agent with run options, or SB3's TD3."""
+
+    agent: str
+    """bipedbench agent name, or ``sb3_td3``."""
+    flush_denormal: bool = True
+    """bipedbench's default; SB3 as shipped leaves denormals on (False)."""
+    matmul_precision: str = "highest"
+    """bipedbench's ``--matmul-precision`` (SB3: always highest)."""
+
+
+CANDIDATES = {
+    "td3": Candidate("td3"),
+    "atd3": Candidate("atd3"),
+    "atd3_rnn": Candidate("atd3_rnn"),
+    "sb3_td3": Candidate("sb3_td3", flush_denormal=False),
+    # Optional (--candidates): what one setting is worth, and SB3 given the same flag.
+    "td3/no-ftz": Candidate("td3", flush_denormal=False),
+    "sb3_td3/ftz": Candidate("sb3_td3", flush_denormal=True),
+    "td3/bf16": Candidate("td3", matmul_precision="medium"),
+    "atd3/bf16": Candidate("atd3", matmul_precision="medium"),
+    "atd3_rnn/bf16": Candidate("atd3_rnn", matmul_precision="medium"),
+}
+DEFAULT_CANDIDATES = ("td3", "atd3", "atd3_rnn", "sb3_td3")
 MARK_START, MARK_END = "<!-- train_throughput:start -->", "<!-- train_throughput:end -->"
 
 
@@ -60,16 +86,18 @@ class Measure:
         return (s1 - s0) / (t1 - t0), (u1 - u0) / (t1 - t0)
 
 
-def run_bipedbench(agent: str, start: int, learn: int, seed: int) -> Measure:
+def run_bipedbench(c: Candidate, start: int, learn: int, seed: int) -> Measure:
     """One bipedbench training run through the real Trainer (evaluation/checkpoints off)."""
     from bipedbench.training.config import EnvConfig, RunConfig, TrainConfig
     from bipedbench.training.loop import Trainer
 
     config = RunConfig(
-        agent=agent,
+        agent=c.agent,
         train=TrainConfig(steps=start + learn, start_steps=start, eval_every=10**9, seed=seed),
         env=EnvConfig(None, None, ENV_ID),
         device="cpu",
+        matmul_precision=c.matmul_precision,
+        flush_denormal=c.flush_denormal,
     )
     trainer = Trainer(config)
     m = Measure()
@@ -97,13 +125,17 @@ def run_bipedbench(agent: str, start: int, learn: int, seed: int) -> Measure:
     return m
 
 
-def run_sb3(start: int, learn: int, seed: int) -> Measure:
+def run_sb3(c: Candidate, start: int, learn: int, seed: int) -> Measure:
     """Stable-Baselines3 TD3 with bipedbench's protocol."""
     import gymnasium as gym
     from stable_baselines3 import TD3
     from stable_baselines3.common.noise import NormalActionNoise
 
     import bipedbench  # noqa: F401  (registers the env)
+
+    # A bipedbench run earlier in this process set both process-wide: undo for SB3 as shipped.
+    torch.set_flush_denormal(c.flush_denormal)
+    torch.set_float32_matmul_precision("highest")
 
     env = gym.make(ENV_ID)
     act_dim = env.action_space.shape[0]
@@ -144,12 +176,15 @@ def run_sb3(start: int, learn: int, seed: int) -> Measure:
     return m
 
 
-def isolated_update_rate(agent: str, seconds: float) -> float:
-    """Updates/s of a bipedbench agent on one fixed random batch of 100 (no sampling)."""
+def isolated_update_rate(c: Candidate, seconds: float) -> float:
+    """Updates/s of a bipedbench agent on one fixed random batch of 100 (no sampling), with
+    the candidate's compute settings (as its Trainer sets them)."""
     from bipedbench.agents import get_agent
     from bipedbench.agents.common import Batch
 
-    cls = get_agent(agent)
+    torch.set_flush_denormal(c.flush_denormal)
+    torch.set_float32_matmul_precision(c.matmul_precision)
+    cls = get_agent(c.agent)
     model = cls(22, 6, cls.config_class(), torch.device("cpu"))
     g = torch.Generator().manual_seed(0)
     w = model.window
@@ -210,12 +245,19 @@ def main() -> None:
     parser.add_argument("--start-steps", type=int, default=2_000)
     parser.add_argument("--learn-steps", type=int, default=3_000)
     parser.add_argument("--update-seconds", type=float, default=3.0)
-    parser.add_argument("--candidates", default=",".join(CANDIDATES))
+    parser.add_argument(
+        "--candidates",
+        default=",".join(DEFAULT_CANDIDATES),
+        help=f"comma-separated, from {', '.join(CANDIDATES)}",
+    )
     parser.add_argument("--write", action="store_true", help="replace the RESULTS.md section")
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
     candidates = args.candidates.split(",")
+    unknown = [c for c in candidates if c not in CANDIDATES]
+    if unknown:
+        parser.error(f"unknown candidates {unknown}; known: {', '.join(CANDIDATES)}")
     info = machine()
     print(info, flush=True)
     peak = matmul_gflops(1024, 1024, 1024)
@@ -225,12 +267,14 @@ def main() -> None:
     env_rate: dict[str, list[float]] = {c: [] for c in candidates}
     upd_rate: dict[str, list[float]] = {c: [] for c in candidates}
     train_rate: dict[str, list[float]] = {c: [] for c in candidates}
-    iso_rate: dict[str, list[float]] = {c: [] for c in candidates if c != "sb3_td3"}
+    iso_rate: dict[str, list[float]] = {
+        c: [] for c in candidates if CANDIDATES[c].agent != "sb3_td3"
+    }
     runners: dict[str, Callable[[int], Measure]] = {
         c: (
-            (lambda seed: run_sb3(args.start_steps, args.learn_steps, seed))
-            if c == "sb3_td3"
-            else (lambda seed, c=c: run_bipedbench(c, args.start_steps, args.learn_steps, seed))
+            lambda seed, c=CANDIDATES[c]: (run_sb3 if c.agent == "sb3_td3" else run_bipedbench)(
+                c, args.start_steps, args.learn_steps, seed
+            )
         )
         for c in candidates
     }
@@ -243,11 +287,13 @@ def main() -> None:
             train_rate[c].append(m.train_updates / m.train_time)
             line = f"round {r} {c}: {steps:.1f} env-steps/s, {updates:.1f} updates/s"
             if c in iso_rate:
-                iso_rate[c].append(isolated_update_rate(c, args.update_seconds))
+                iso_rate[c].append(isolated_update_rate(CANDIDATES[c], args.update_seconds))
                 line += f", isolated update {iso_rate[c][-1]:.1f}/s"
             print(line + f", load {os.getloadavg()[0]:.2f}", flush=True)
+    torch.set_float32_matmul_precision("highest")
     peak_end = matmul_gflops(1024, 1024, 1024)
     print(f"fp32 matmul at the end: {peak_end:.0f} GFLOP/s")
+    peak = max(peak, peak_end)  # the best the machine showed in this run
 
     med = statistics.median
     sb3 = med(env_rate["sb3_td3"]) if "sb3_td3" in candidates else float("nan")
@@ -257,7 +303,7 @@ def main() -> None:
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for c in candidates:
-        flops = update_flops(c)
+        flops = update_flops(CANDIDATES[c].agent)
         rate = med(iso_rate[c]) if c in iso_rate else med(train_rate[c])
         gflops = flops * rate / 1e9
         iso = f"{med(iso_rate[c]):.1f}" if c in iso_rate else "— (in training)"
@@ -276,11 +322,14 @@ def main() -> None:
                 "## Training throughput",
                 "",
                 f"Command: `{command.strip()}`. Machine: {info}.",
-                f"fp32 matmul peak in this run: {peak:.0f} GFLOP/s (1024³; {peak_end:.0f} at "
-                f"the end), {small:.0f} GFLOP/s for 100×400 @ 400×1200. Medians of "
-                f"{args.rounds} alternating rounds, {args.start_steps} random + "
-                f"{args.learn_steps} learning steps each. SB3's GFLOP/s uses its updates/s "
-                "in training (sampling included), the others their isolated update rate.",
+                f"fp32 matmul peak in this run: {peak:.0f} GFLOP/s (1024³, the better of the "
+                f"start and the end ({peak_end:.0f})), {small:.0f} GFLOP/s for 100×400 @ "
+                f"400×1200. Medians of {args.rounds} alternating rounds, {args.start_steps} "
+                f"random + {args.learn_steps} learning steps each. SB3's GFLOP/s uses its "
+                "updates/s in training (sampling included), the others their isolated update "
+                "rate. `/no-ftz`: denormals not flushed; `/ftz`: SB3 with bipedbench's "
+                "flush-to-zero setting; `/bf16`: `--matmul-precision medium` (bf16 "
+                "multiplies, fp32 accumulation; % of the fp32 peak).",
                 "",
                 table,
                 MARK_END,

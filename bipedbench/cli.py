@@ -207,13 +207,14 @@ def run(
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
     threads: Annotated[
-        int | None,
+        str,
         typer.Option(
-            help="Torch CPU threads (default 1: these small networks gain ≈25 % from a second "
-            "thread on an idle machine but run ≈30× slower when another process holds a core; "
-            "benchmarks/RESULTS.md)."
+            help="Torch CPU threads, or auto: time real updates at 1, 2, 4… threads and keep "
+            "the fastest, re-checked every 20,000 updates (a second thread is ≈1.4× faster on "
+            "an idle 2-core machine, ≈30× slower when another process holds a core). Give a "
+            "number for bit-reproducible runs."
         ),
-    ] = 1,
+    ] = "auto",
 ) -> None:
     """Train an agent (default: the paper's Walker2d run on PyBullet).
 
@@ -221,9 +222,10 @@ def run(
     directory gets config.json, evaluations.csv, train.csv, checkpoints/ and best_policy.*.
     """
     from bipedbench.training.loop import Trainer, read_run_config
+    from bipedbench.training.threads import parse_threads
 
     try:
-        _set_threads(threads)
+        threads_arg = parse_threads(threads)
         if resume is not None:
             allowed = {"resume", "steps", "device", "progress", "threads"}
             given = [_flag(p) for p in ctx.params if p not in allowed and _given(ctx, p)]
@@ -237,7 +239,7 @@ def run(
                 config.train.steps = steps
             if _given(ctx, "device"):
                 config.device = device
-            trainer = Trainer(config)
+            trainer = Trainer(config, threads_arg)
             run_dir = resume
             if trainer.finished(resume):
                 typer.echo(f"{resume} has finished its {trainer.config.train.steps} steps.")
@@ -273,7 +275,7 @@ def run(
                 matmul_precision=matmul_precision,
                 flush_denormal=flush_denormal,
             )
-            trainer = Trainer(config)
+            trainer = Trainer(config, threads_arg)
             stamp = time.strftime("%Y%m%d-%H%M%S")
             run_dir = out or Path("runs") / f"{agent}-{env_config.tag()}-s{seed}-{stamp}"
             trainer.start(run_dir)

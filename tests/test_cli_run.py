@@ -150,6 +150,7 @@ BAD_RUNS = [
     (["--env", "Pendulum-v1", "--backend", "mujoco"], "--env replaces --backend/--robot"),
     ([*PENDULUM, "--reward", "no-such-reward-spec+42"], "reward"),
     ([*PENDULUM, "--threads", "0"], "--threads must be positive"),
+    ([*PENDULUM, "--threads", "many"], "--threads must be a positive integer or auto"),
     ([*PENDULUM, "--matmul-precision", "fp16"], "matmul_precision must be one of highest"),
 ]
 

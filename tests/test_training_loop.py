@@ -198,13 +198,15 @@ def test_corrupt_checkpoint_is_a_clear_error(tmp_path: Path) -> None:
 def test_trainer_applies_the_compute_settings() -> None:
     import torch
 
-    tiny = torch.tensor([1e-39])  # a denormal float32
+    def denormal() -> float:
+        return (torch.tensor([1e-39]) * 1.0).item()  # 1e-39 is a denormal float32
+
     try:
         Trainer(dataclasses.replace(short_run(), flush_denormal=False, matmul_precision="medium"))
-        assert (tiny * 1.0).item() != 0.0
+        assert denormal() != 0.0
         assert torch.get_float32_matmul_precision() == "medium"
         Trainer(short_run())  # the defaults
-        assert (tiny * 1.0).item() == 0.0
+        assert denormal() == 0.0
         assert torch.get_float32_matmul_precision() == "highest"
     finally:
         torch.set_flush_denormal(False)
@@ -215,3 +217,23 @@ def test_unknown_matmul_precision_in_a_saved_config_is_a_clear_error() -> None:
     config = RunConfig.from_dict({**short_run().to_dict(), "matmul_precision": "fp8"})
     with pytest.raises(ValueError, match="matmul_precision must be one of highest, high, medium"):
         Trainer(config)
+
+
+def test_auto_threads_logs_the_measured_count(tmp_path: Path) -> None:
+    import torch
+
+    from bipedbench.training.threads import candidate_counts, usable_cores
+
+    before = torch.get_num_threads()
+    try:
+        trainer = Trainer(short_run(steps=900), threads="auto")
+        trainer.start(tmp_path / "run")
+        trainer.run(progress=False)
+    finally:
+        torch.set_num_threads(before)
+    assert trainer.tuner is not None and set(trainer.tuner.timings) == set(
+        candidate_counts(usable_cores())
+    )
+    rows = [r for r in table(tmp_path / "run" / "train.csv") if int(r["updates"]) > 0]
+    assert rows and all(int(r["threads"]) in candidate_counts(usable_cores()) for r in rows)
+    assert int(rows[-1]["threads"]) == trainer.tuner.current

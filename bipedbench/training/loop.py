@@ -52,6 +52,12 @@ from bipedbench.training.environment import (
 )
 from bipedbench.training.evaluation import evaluate
 from bipedbench.training.rewards import make_reward_shaper
+from bipedbench.training.threads import (
+    ThreadTuner,
+    candidate_counts,
+    parse_threads,
+    usable_cores,
+)
 
 TRAIN_STREAM = 0
 CHECKPOINT_FORMAT = 1
@@ -76,6 +82,7 @@ TRAIN_COLUMNS = [
     "actor_loss",
     "q_mean",
     "steps_per_s",
+    "threads",
     "wall_time",
 ]
 
@@ -156,8 +163,11 @@ class Trainer:
     directory exists. Then :meth:`start` (new run) or :meth:`resume`, and :meth:`run`.
     """
 
-    def __init__(self, config: RunConfig) -> None:
+    def __init__(self, config: RunConfig, threads: int | str | None = None) -> None:
+        """``threads``: torch CPU threads for the run, ``"auto"`` (measured by timing
+        updates, :mod:`bipedbench.training.threads`) or ``None`` (torch's current setting)."""
         config.validate()
+        threads = parse_threads(threads)
         self.device = resolve_device(config.device)
         agent_cls = get_agent(config.agent)
         self.agent_config = from_dict(
@@ -186,6 +196,11 @@ class Trainer:
         # Process-wide, like torch.set_num_threads: the settings hold for every update.
         torch.set_float32_matmul_precision(config.matmul_precision)
         torch.set_flush_denormal(config.flush_denormal)
+        self.tuner: ThreadTuner | None = None
+        if isinstance(threads, int):
+            torch.set_num_threads(threads)
+        elif threads == "auto" and self.device.type == "cpu":
+            self.tuner = ThreadTuner(candidate_counts(usable_cores()))
         torch.manual_seed(train.seed)
         self.agent = agent_cls(self.obs_dim, self.act_dim, self.agent_config, self.device)
         self.buffer = ReplayBuffer(train.buffer_size, self.obs_dim, self.act_dim, self.agent.window)
@@ -354,6 +369,7 @@ class Trainer:
                 **metrics,
                 # acting and training together: the rate a whole run progresses at
                 "steps_per_s": length / max(time.perf_counter() - t_start, 1e-9),
+                "threads": torch.get_num_threads(),
                 "wall_time": self._wall_time(),
             }
         )
@@ -372,13 +388,20 @@ class Trainer:
                 )
                 for k, v in arrays.items()
             }
-            for j in range(n):
+
+            def update(j: int, tensors: dict[str, torch.Tensor] = tensors) -> None:
                 part = slice(j * batch_size, (j + 1) * batch_size)
                 for key, value in self.agent.update(
                     Batch(**{k: v[part] for k, v in tensors.items()})
                 ).items():
                     sums[key] = sums[key] + value if key in sums else value
                     counts[key] = counts.get(key, 0) + 1
+
+            if self.tuner is not None:
+                self.tuner.run(n, update)
+            else:
+                for j in range(n):
+                    update(j)
         return {key: float((sums[key] / counts[key]).item()) for key in sums}
 
     def _evaluate(self) -> None:
