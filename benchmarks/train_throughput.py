@@ -51,6 +51,8 @@ class Candidate:
     """bipedbench's default; SB3 as shipped leaves denormals on (False)."""
     matmul_precision: str = "highest"
     """bipedbench's ``--matmul-precision`` (SB3: always highest)."""
+    threads: int | str | None = None
+    """bipedbench's ``--threads`` (``auto``: the tuner); None: the benchmark's ``--threads``."""
 
 
 CANDIDATES = {
@@ -64,9 +66,11 @@ CANDIDATES = {
     "td3/bf16": Candidate("td3", matmul_precision="medium"),
     "atd3/bf16": Candidate("atd3", matmul_precision="medium"),
     "atd3_rnn/bf16": Candidate("atd3_rnn", matmul_precision="medium"),
+    "td3/auto": Candidate("td3", threads="auto"),
+    "atd3/auto": Candidate("atd3", threads="auto"),
+    "atd3_rnn/auto": Candidate("atd3_rnn", threads="auto"),
 }
 DEFAULT_CANDIDATES = ("td3", "atd3", "atd3_rnn", "sb3_td3")
-MARK_START, MARK_END = "<!-- train_throughput:start -->", "<!-- train_throughput:end -->"
 
 
 @dataclass
@@ -76,6 +80,8 @@ class Measure:
     records: list[tuple[float, int, int]] = field(default_factory=list)
     train_time: float = 0.0
     train_updates: int = 0
+    threads: list[str] = field(default_factory=list)
+    """Thread count at each learning episode's end (bipedbench runs)."""
 
     def rates(self, start_steps: int) -> tuple[float, float]:
         """(env-steps/s, updates/s) between the first and last learning-phase episode end."""
@@ -99,7 +105,8 @@ def run_bipedbench(c: Candidate, start: int, learn: int, seed: int) -> Measure:
         matmul_precision=c.matmul_precision,
         flush_denormal=c.flush_denormal,
     )
-    trainer = Trainer(config)
+    threads = torch.get_num_threads()
+    trainer = Trainer(config, c.threads)
     m = Measure()
     trainer._evaluate = lambda: None  # type: ignore[method-assign]
     trainer._save_checkpoint = lambda: None  # type: ignore[method-assign]
@@ -122,6 +129,8 @@ def run_bipedbench(c: Candidate, start: int, learn: int, seed: int) -> Measure:
     with tempfile.TemporaryDirectory() as tmp:
         trainer.start(Path(tmp) / "run")
         trainer.run(progress=False)
+    m.threads = [row["threads"] for row in trainer.train_log.rows() if int(row["updates"]) > 0]
+    torch.set_num_threads(threads)  # the tuner may have changed it
     return m
 
 
@@ -176,12 +185,14 @@ def run_sb3(c: Candidate, start: int, learn: int, seed: int) -> Measure:
     return m
 
 
-def isolated_update_rate(c: Candidate, seconds: float) -> float:
+def isolated_update_rate(c: Candidate, seconds: float, threads: int) -> float:
     """Updates/s of a bipedbench agent on one fixed random batch of 100 (no sampling), with
-    the candidate's compute settings (as its Trainer sets them)."""
+    the candidate's compute settings (as its Trainer sets them) at ``threads`` threads."""
     from bipedbench.agents import get_agent
     from bipedbench.agents.common import Batch
 
+    before = torch.get_num_threads()
+    torch.set_num_threads(threads)
     torch.set_flush_denormal(c.flush_denormal)
     torch.set_float32_matmul_precision(c.matmul_precision)
     cls = get_agent(c.agent)
@@ -201,6 +212,7 @@ def isolated_update_rate(c: Candidate, seconds: float) -> float:
     while time.perf_counter() - t0 < seconds:
         model.update(b)
         n += 1
+    torch.set_num_threads(before)
     return n / (time.perf_counter() - t0)
 
 
@@ -251,6 +263,9 @@ def main() -> None:
         help=f"comma-separated, from {', '.join(CANDIDATES)}",
     )
     parser.add_argument("--write", action="store_true", help="replace the RESULTS.md section")
+    parser.add_argument(
+        "--section", default="train_throughput", help="RESULTS.md section name (markers)"
+    )
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
@@ -286,8 +301,15 @@ def main() -> None:
             upd_rate[c].append(updates)
             train_rate[c].append(m.train_updates / m.train_time)
             line = f"round {r} {c}: {steps:.1f} env-steps/s, {updates:.1f} updates/s"
+            if CANDIDATES[c].threads == "auto":
+                counts = {t: m.threads.count(t) for t in sorted(set(m.threads))}
+                line += f", threads at episode ends {counts}"
             if c in iso_rate:
-                iso_rate[c].append(isolated_update_rate(CANDIDATES[c], args.update_seconds))
+                # an auto candidate: at the count its tuner chose last
+                threads = int(m.threads[-1]) if m.threads else torch.get_num_threads()
+                iso_rate[c].append(
+                    isolated_update_rate(CANDIDATES[c], args.update_seconds, threads)
+                )
                 line += f", isolated update {iso_rate[c][-1]:.1f}/s"
             print(line + f", load {os.getloadavg()[0]:.2f}", flush=True)
     torch.set_float32_matmul_precision("highest")
@@ -315,11 +337,12 @@ def main() -> None:
     table = "\n".join(rows)
     print(table)
     if args.write:
+        mark_start, mark_end = f"<!-- {args.section}:start -->", f"<!-- {args.section}:end -->"
         command = "python benchmarks/train_throughput.py " + " ".join(sys.argv[1:])
         section = "\n".join(
             [
-                MARK_START,
-                "## Training throughput",
+                mark_start,
+                f"## Training throughput, {torch.get_num_threads()} thread(s)",
                 "",
                 f"Command: `{command.strip()}`. Machine: {info}.",
                 f"fp32 matmul peak in this run: {peak:.0f} GFLOP/s (1024³, the better of the "
@@ -332,10 +355,10 @@ def main() -> None:
                 "multiplies, fp32 accumulation; % of the fp32 peak).",
                 "",
                 table,
-                MARK_END,
+                mark_end,
             ]
         )
-        update_results(section, MARK_START, MARK_END)
+        update_results(section, mark_start, mark_end)
 
 
 if __name__ == "__main__":

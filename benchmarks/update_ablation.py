@@ -5,8 +5,10 @@ Isolated updates (fixed batch of 100, paper sizes), variants in alternating roun
     python benchmarks/update_ablation.py --threads 1
 
 Variants are made by swapping module-level helpers back to the straightforward version:
-``frozen`` → no-op (the actor step then also computes the critics' weight gradients), and
-``gru_last`` → ``nn.GRU`` (generic RNN, hidden matmul at step 1 from h0 = 0 included).
+``frozen`` → no-op (the actor step then also computes the critics' weight gradients),
+``gru_last`` → ``nn.GRU`` (generic RNN, hidden matmul at step 1 from h0 = 0 included), and
+``make_adam`` → stock ``torch.optim.Adam(fused=True)`` instead of ``LeanFusedAdam``.
+Denormals are flushed in every variant, as the Trainer does.
 """
 
 from __future__ import annotations
@@ -30,7 +32,11 @@ from bipedbench.agents.common import Batch
 sys.path.insert(0, str(Path(__file__).parent))
 from flops import update_flops
 
-ORIGINAL = {"frozen": td3_mod.frozen, "gru_last": rnn_mod.gru_last}
+ORIGINAL = {"frozen": td3_mod.frozen, "gru_last": rnn_mod.gru_last, "make_adam": td3_mod.make_adam}
+
+
+def _stock_adam(params: Any, lr: float) -> torch.optim.Adam:
+    return torch.optim.Adam(list(params), lr=lr, fused=True)
 
 
 def _no_freeze(params: Any) -> contextlib.AbstractContextManager[None]:
@@ -41,24 +47,28 @@ def _nn_gru(gru: torch.nn.GRU, obs: torch.Tensor) -> torch.Tensor:
     return gru(obs)[0][:, -1]
 
 
-VARIANTS: dict[str, tuple[str, bool, bool]] = {
-    # name: (agent, frozen critics, unrolled GRU)
-    "td3 plain": ("td3", False, True),
-    "td3 frozen critics": ("td3", True, True),
-    "atd3 plain": ("atd3", False, True),
-    "atd3 frozen critics": ("atd3", True, True),
-    "atd3_rnn nn.GRU (straightforward)": ("atd3_rnn", False, False),
-    "atd3_rnn nn.GRU + frozen critics": ("atd3_rnn", True, False),
-    "atd3_rnn unrolled GRU": ("atd3_rnn", False, True),
-    "atd3_rnn unrolled GRU + frozen critics (default)": ("atd3_rnn", True, True),
+VARIANTS: dict[str, tuple[str, bool, bool, bool]] = {
+    # name: (agent, frozen critics, unrolled GRU, lean Adam)
+    "td3 plain": ("td3", False, True, False),
+    "td3 + frozen critics": ("td3", True, True, False),
+    "td3 + frozen critics + lean Adam (default)": ("td3", True, True, True),
+    "atd3 plain": ("atd3", False, True, False),
+    "atd3 + frozen critics": ("atd3", True, True, False),
+    "atd3 + frozen critics + lean Adam (default)": ("atd3", True, True, True),
+    "atd3_rnn nn.GRU (straightforward)": ("atd3_rnn", False, False, False),
+    "atd3_rnn nn.GRU + frozen critics": ("atd3_rnn", True, False, False),
+    "atd3_rnn unrolled GRU": ("atd3_rnn", False, True, False),
+    "atd3_rnn unrolled GRU + frozen critics": ("atd3_rnn", True, True, False),
+    "atd3_rnn unrolled GRU + frozen critics + lean Adam (default)": ("atd3_rnn", True, True, True),
 }
 
 
-def rate(agent: str, frozen: bool, unrolled: bool, seconds: float) -> float:
+def rate(agent: str, frozen: bool, unrolled: bool, lean: bool, seconds: float) -> float:
     """Isolated updates/s with the given helpers swapped in."""
     freeze = ORIGINAL["frozen"] if frozen else _no_freeze
     for mod in (td3_mod, atd3_mod, rnn_mod):
         mod.frozen = freeze  # type: ignore[assignment]
+        mod.make_adam = ORIGINAL["make_adam"] if lean else _stock_adam  # type: ignore[assignment]
     rnn_mod.gru_last = ORIGINAL["gru_last"] if unrolled else _nn_gru  # type: ignore[assignment]
     cls = get_agent(agent)
     torch.manual_seed(0)
@@ -88,15 +98,16 @@ def main() -> None:
     args = parser.parse_args()
     if args.threads:
         torch.set_num_threads(args.threads)
+    torch.set_flush_denormal(True)
     results: dict[str, list[float]] = {name: [] for name in VARIANTS}
     for _ in range(args.rounds):
-        for name, (agent, frozen, unrolled) in VARIANTS.items():
-            results[name].append(rate(agent, frozen, unrolled, args.seconds))
+        for name, (agent, frozen, unrolled, lean) in VARIANTS.items():
+            results[name].append(rate(agent, frozen, unrolled, lean, args.seconds))
     print(f"{torch.get_num_threads()} threads, medians of {args.rounds} alternating rounds")
     print("| variant | updates/s | GFLOP/s (useful) | × first variant of the agent |")
     print("|---|---|---|---|")
     first: dict[str, float] = {}
-    for name, (agent, _, _) in VARIANTS.items():
+    for name, (agent, *_) in VARIANTS.items():
         r = statistics.median(results[name])
         first.setdefault(agent, r)
         gflops = update_flops(agent) * r / 1e9
