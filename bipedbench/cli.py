@@ -210,7 +210,8 @@ def run(
         str,
         typer.Option(
             help="Torch CPU threads, or auto: time real updates at 1, 2, 4… threads and keep "
-            "the fastest, re-checked every 20,000 updates (a second thread is ≈1.4× faster on "
+            "the fastest, re-checked every 20,000 updates and when updates turn slow (a second "
+            "thread is ≈1.4× faster on "
             "an idle 2-core machine, ≈30× slower when another process holds a core). Give a "
             "number for bit-reproducible runs."
         ),

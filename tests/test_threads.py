@@ -74,3 +74,21 @@ def test_candidate_counts_and_parsing() -> None:
     for bad in ("0", "-2", "many", "1.5"):
         with pytest.raises(ConfigError, match="--threads must be"):
             parse_threads(bad)
+
+
+def test_updates_turning_slow_start_a_new_probe_before_the_period() -> None:
+    tuner = ThreadTuner([1, 2], probe=3, period=10_000, slow_updates=5)
+    slow = {"count": 2}
+    seen: list[int] = []
+
+    def update(i: int) -> None:
+        seen.append(torch.get_num_threads())
+        if torch.get_num_threads() == slow["count"]:
+            time.sleep(0.004)
+
+    tuner.run(30, update)
+    assert tuner.current == 1 and tuner.probes == 1
+    slow["count"] = 1  # now the chosen count is the slow one (a core was taken)
+    tuner.run(30, update)
+    assert tuner.current == 2 and tuner.probes == 2
+    assert seen[30:35] == [1] * 5  # five slow updates, then the probe

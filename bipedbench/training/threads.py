@@ -6,7 +6,8 @@ kernel over ``n`` threads. For these small networks (batch 100) a second thread 
 cores the same setting is ≈ 30× slower: every kernel waits at OpenMP's barrier for a thread
 that is not scheduled (benchmarks/RESULTS.md). A good count therefore depends on the load at
 the time, so ``auto`` measures it: :class:`ThreadTuner` times real training updates at each
-candidate count and keeps the fastest, again every ``period`` updates. The probe updates are
+candidate count and keeps the fastest, again every ``period`` updates and as soon as updates
+turn several times slower than at the last probe. The probe updates are
 ordinary training updates, so probing wastes no work; but the float rounding of a kernel
 depends on how it is split, so a run under ``auto`` is not bit-reproducible (differences
 ≈ 1e-7 per update). Give a number for bit-exact runs.
@@ -62,14 +63,29 @@ class ThreadTuner:
     update time is kept until the next probe. A probe may span several :meth:`run` calls
     (episode ends). A candidate whose probe already took twice as long as the best one's
     whole probe is cut short: a 30×-slower setting costs a few updates, not ``probe``.
+    Between probes, ``slow_updates`` updates in a row that each take more than
+    ``slow_factor`` × the chosen count's probe time (another process took a core) start a
+    new probe at once.
     """
 
-    def __init__(self, candidates: list[int], probe: int = 12, period: int = 20_000) -> None:
+    def __init__(
+        self,
+        candidates: list[int],
+        probe: int = 12,
+        period: int = 20_000,
+        slow_factor: float = 3.0,
+        slow_updates: int = 5,
+    ) -> None:
         if not candidates or any(c <= 0 for c in candidates):
             raise ValueError(f"thread candidates must be positive, got {candidates}")
         self.candidates = candidates
         self.probe = probe
         self.period = period
+        self.slow_factor = slow_factor
+        self.slow_updates = slow_updates
+        self.probes = 0
+        """Probes completed so far."""
+        self._slow = 0  # consecutive slow updates since the last probe
         self.current = candidates[0]
         self.timings: dict[int, float] = {}
         """Median seconds per update of each candidate at the last complete probe."""
@@ -93,6 +109,11 @@ class ThreadTuner:
     def _record(self, seconds: float) -> None:
         if self._probing is None:
             self._since_probe += 1
+            if self.current in self.timings:
+                slow = seconds > self.slow_factor * self.timings[self.current]
+                self._slow = self._slow + 1 if slow else 0
+                if self._slow >= self.slow_updates:
+                    self._since_probe = self.period  # the next update starts a probe
             return
         if self._times is None:  # warm-up update of this candidate
             self._times = []
@@ -106,4 +127,5 @@ class ThreadTuner:
         if self._probing == len(self.candidates):
             self.timings = self._pending
             self.current = min(self.timings, key=self.timings.__getitem__)
-            self._probing, self._since_probe = None, 0
+            self._probing, self._since_probe, self._slow = None, 0, 0
+            self.probes += 1
