@@ -129,7 +129,8 @@ def run_bipedbench(c: Candidate, start: int, learn: int, seed: int) -> Measure:
     with tempfile.TemporaryDirectory() as tmp:
         trainer.start(Path(tmp) / "run")
         trainer.run(progress=False)
-    m.threads = [row["threads"] for row in trainer.train_log.rows() if int(row["updates"]) > 0]
+        rows = trainer.train_log.rows()
+    m.threads = [row["threads"] for row in rows if int(row["updates"]) > 0]
     torch.set_num_threads(threads)  # the tuner may have changed it
     return m
 
