@@ -120,6 +120,10 @@ class LeanFusedAdam(torch.optim.Adam):
         super().load_state_dict(state_dict)
         self._cached = None  # the state tensors were replaced
 
+    def __setstate__(self, state: dict[str, Any]) -> None:  # copy.deepcopy, pickle
+        super().__setstate__(state)
+        self._cached = None
+
     def zero_grad(self, set_to_none: bool = True) -> None:
         if not set_to_none:
             super().zero_grad(set_to_none=False)

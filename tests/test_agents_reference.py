@@ -174,6 +174,11 @@ def test_lean_fused_adam_is_bit_identical_to_torch_fused_adam() -> None:
     for a, b in zip(lean_params, ref_params, strict=True):
         assert torch.equal(a, b)
     assert reloaded.state[lean_params[0]]["step"].item() == 8
+    twin = copy.deepcopy({"params": lean_params, "opt": reloaded})  # as copy.deepcopy(agent)
+    _adam_steps(twin["opt"], twin["params"], 2, seed=3)
+    _adam_steps(reloaded, lean_params, 2, seed=3)
+    for a, b in zip(lean_params, twin["params"], strict=True):
+        assert torch.equal(a, b)
 
 
 def test_lean_fused_adam_skips_parameters_without_gradients_like_adam() -> None:
