@@ -16,7 +16,9 @@ numbers are comparable on a shared machine::
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -26,10 +28,12 @@ import torch
 
 import bipedbench
 from bipedbench.agents import get_agent
-from bipedbench.agents.common import Batch
 from bipedbench.backends import BACKENDS
 from bipedbench.robots.registry import ROBOTS
 from bipedbench.training.buffer import ReplayBuffer
+
+sys.path.insert(0, str(Path(__file__).parent))
+from update_batch import random_batch
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -76,13 +80,7 @@ def test_update(benchmark: Any, agent: str) -> None:
     torch.manual_seed(0)
     model = cls(22, 6, cls.config_class(), torch.device("cpu"))
     w = model.window
-    batch = Batch(
-        torch.randn(100, w, 22),
-        torch.rand(100, 6) * 2 - 1,
-        torch.randn(100),
-        torch.randn(100, w, 22),
-        torch.ones(100),
-    )
+    batch = random_batch(w)
 
     def two_updates() -> None:
         model.update(batch)

@@ -14,16 +14,21 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import torch
 
 from bipedbench.agents import get_agent
 from bipedbench.agents.atd3 import atd3_actor_loss, atd3_critic_loss
-from bipedbench.agents.common import Batch, frozen, soft_update
+from bipedbench.agents.common import frozen, soft_update
 from bipedbench.agents.td3 import td3_actor_loss, td3_critic_loss, td3_target
+
+sys.path.insert(0, str(Path(__file__).parent))
+from update_batch import random_batch
 
 NETWORKS = ("actor", "q1", "q2", "actor_target", "q1_target", "q2_target")
 
@@ -34,13 +39,7 @@ def make_update(agent_name: str, mode: str) -> tuple[Callable[[], None], float]:
     torch.manual_seed(0)
     m: Any = cls(22, 6, cls.config_class(), torch.device("cpu"))
     w, cfg = m.window, m.config
-    b = Batch(
-        torch.randn(100, w, 22),
-        torch.rand(100, 6) * 2 - 1,
-        torch.randn(100),
-        torch.randn(100, w, 22),
-        torch.ones(100),
-    )
+    b = random_batch(w)
     obs, next_obs = (b.obs, b.next_obs) if w > 1 else (b.obs[:, -1], b.next_obs[:, -1])
     adversarial = agent_name != "td3"
 

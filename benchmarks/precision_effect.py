@@ -26,9 +26,9 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
 from results_file import update_results
+from update_batch import random_batch
 
 from bipedbench.agents import get_agent
-from bipedbench.agents.common import Batch
 from bipedbench.training.config import EnvConfig, RunConfig, TrainConfig
 from bipedbench.training.loop import Trainer
 
@@ -42,14 +42,7 @@ def update_difference(agent: str) -> tuple[float, float]:
     torch.manual_seed(0)
     model = cls(22, 6, cls.config_class(), torch.device("cpu"))
     w = model.window
-    g = torch.Generator().manual_seed(1)
-    batch = Batch(
-        torch.randn(100, w, 22, generator=g),
-        torch.rand(100, 6, generator=g) * 2 - 1,
-        torch.randn(100, generator=g),
-        torch.randn(100, w, 22, generator=g),
-        torch.ones(100),
-    )
+    batch = random_batch(w, seed=1)
     out = {}
     for precision in ("highest", "medium"):
         torch.set_float32_matmul_precision(precision)

@@ -19,11 +19,15 @@ import shlex
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import torch
 
 from bipedbench.agents import get_agent
 from bipedbench.agents.common import Batch
+
+sys.path.insert(0, str(Path(__file__).parent))
+from update_batch import random_batch
 
 
 def updates_per_second(agent: str, obs_dim: int, act_dim: int, seconds: float) -> float:
@@ -33,13 +37,7 @@ def updates_per_second(agent: str, obs_dim: int, act_dim: int, seconds: float) -
     window = model.window
 
     def batch() -> Batch:
-        return Batch(
-            torch.randn(100, window, obs_dim),
-            torch.rand(100, act_dim) * 2 - 1,
-            torch.randn(100),
-            torch.randn(100, window, obs_dim),
-            torch.ones(100),
-        )
+        return random_batch(window, obs_dim, act_dim)
 
     b = batch()
     for _ in range(10):

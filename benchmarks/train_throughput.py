@@ -37,6 +37,7 @@ import torch
 sys.path.insert(0, str(Path(__file__).parent))
 from flops import update_flops
 from results_file import update_results
+from update_batch import random_batch
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"
 
@@ -190,7 +191,6 @@ def isolated_update_rate(c: Candidate, seconds: float, threads: int) -> float:
     """Updates/s of a bipedbench agent on one fixed random batch of 100 (no sampling), with
     the candidate's compute settings (as its Trainer sets them) at ``threads`` threads."""
     from bipedbench.agents import get_agent
-    from bipedbench.agents.common import Batch
 
     before = torch.get_num_threads()
     torch.set_num_threads(threads)
@@ -198,15 +198,8 @@ def isolated_update_rate(c: Candidate, seconds: float, threads: int) -> float:
     torch.set_float32_matmul_precision(c.matmul_precision)
     cls = get_agent(c.agent)
     model = cls(22, 6, cls.config_class(), torch.device("cpu"))
-    g = torch.Generator().manual_seed(0)
     w = model.window
-    b = Batch(
-        torch.randn(100, w, 22, generator=g),
-        torch.rand(100, 6, generator=g) * 2 - 1,
-        torch.randn(100, generator=g),
-        torch.randn(100, w, 22, generator=g),
-        torch.ones(100),
-    )
+    b = random_batch(w)
     for _ in range(10):
         model.update(b)
     n, t0 = 0, time.perf_counter()

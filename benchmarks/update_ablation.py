@@ -27,10 +27,10 @@ import bipedbench.agents.atd3 as atd3_mod
 import bipedbench.agents.atd3_rnn as rnn_mod
 import bipedbench.agents.td3 as td3_mod
 from bipedbench.agents import get_agent
-from bipedbench.agents.common import Batch
 
 sys.path.insert(0, str(Path(__file__).parent))
 from flops import update_flops
+from update_batch import random_batch
 
 ORIGINAL = {"frozen": td3_mod.frozen, "gru_last": rnn_mod.gru_last, "make_adam": td3_mod.make_adam}
 
@@ -74,13 +74,7 @@ def rate(agent: str, frozen: bool, unrolled: bool, lean: bool, seconds: float) -
     torch.manual_seed(0)
     model = cls(22, 6, cls.config_class(), torch.device("cpu"))
     w = model.window
-    b = Batch(
-        torch.randn(100, w, 22),
-        torch.rand(100, 6) * 2 - 1,
-        torch.randn(100),
-        torch.randn(100, w, 22),
-        torch.ones(100),
-    )
+    b = random_batch(w)
     for _ in range(10):
         model.update(b)
     n, t0 = 0, time.perf_counter()
