@@ -210,10 +210,10 @@ def run(
         str,
         typer.Option(
             help="Torch CPU threads, or auto: time real updates at 1, 2, 4… threads and keep "
-            "the fastest, re-checked every 20,000 updates and when updates turn slow (a second "
-            "thread is ≈1.4× faster on "
-            "an idle 2-core machine, ≈30× slower when another process holds a core). Give a "
-            "number for bit-reproducible runs."
+            "the fastest, re-checked every 20,000 updates and when updates turn slow (on an idle "
+            "2-core machine a second thread made training 1.06× (TD3) to 1.26× (ATD3_RNN) "
+            "faster, with another process on a core ≈30× slower). Give a number for "
+            "bit-reproducible runs."
         ),
     ] = "auto",
 ) -> None:

@@ -2,15 +2,15 @@
 
 ``torch.set_num_threads(n)`` sets the intra-op pool that splits each matmul and element-wise
 kernel over ``n`` threads. For these small networks (batch 100) a second thread on an idle
-2-core machine makes an update ≈ 1.3–1.5× faster, but when another process holds one of the
-cores the same setting is ≈ 30× slower: every kernel waits at OpenMP's barrier for a thread
-that is not scheduled (benchmarks/RESULTS.md). A good count therefore depends on the load at
-the time, so ``auto`` measures it: :class:`ThreadTuner` times real training updates at each
-candidate count and keeps the fastest, again every ``period`` updates and as soon as updates
-turn several times slower than at the last probe. The probe updates are
-ordinary training updates, so probing wastes no work; but the float rounding of a kernel
-depends on how it is split, so a run under ``auto`` is not bit-reproducible (differences
-≈ 1e-7 per update). Give a number for bit-exact runs.
+2-core machine made training 1.06× (TD3) to 1.26× (ATD3_RNN) faster, but when another
+process holds one of the cores the same setting is ≈ 30× slower: every kernel waits at
+OpenMP's barrier for a thread that is not scheduled (benchmarks/RESULTS.md). A good count
+therefore depends on the load at the time, so ``auto`` measures it: :class:`ThreadTuner`
+times real training updates at each candidate count and keeps the fastest, again every
+``period`` updates and as soon as updates turn several times slower than at the last probe.
+The probe updates are ordinary training updates, so probing wastes no work; but the float
+rounding of a kernel depends on how it is split, so a run under ``auto`` is not
+bit-reproducible (differences ≈ 1e-7 per update). Give a number for bit-exact runs.
 """
 
 from __future__ import annotations
