@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import shlex
 import shutil
 from pathlib import Path
 
@@ -37,11 +38,14 @@ PAPER_WALKER2D = {
 }
 
 
-def read_run(run_dir: Path) -> tuple[dict, list[dict[str, float]]]:
-    config = json.loads((run_dir / "config.json").read_text())["run"]
+def read_run(run_dir: Path) -> tuple[dict, list[dict[str, float]], str]:
+    """The run config, its evaluation rows and the command that started it."""
+    saved = json.loads((run_dir / "config.json").read_text())
     with (run_dir / "evaluations.csv").open() as f:
         rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
-    return config, rows
+    argv = saved.get("command") or ["?"]
+    command = shlex.join(["bipedbench", *argv[1:]]) if argv != ["?"] else "not recorded"
+    return saved["run"], rows, command
 
 
 def main() -> None:
@@ -55,9 +59,11 @@ def main() -> None:
         "| paper (Walker2d, 0.3 M, 5 seeds) |",
         "|---|---|---|---:|---:|---:|---:|---|",
     ]
+    commands: list[str] = []
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for run_dir in args.runs:
-        config, rows = read_run(run_dir)
+        config, rows, command = read_run(run_dir)
+        commands.append(f"- {run_dir.name}: `{command}`")
         name = run_dir.name
         dest = HERE / "runs" / name
         dest.mkdir(parents=True, exist_ok=True)
@@ -93,17 +99,19 @@ def main() -> None:
             "",
             "Command: `python benchmarks/learning_report.py "
             + " ".join(str(p) for p in args.runs)
-            + " --write`; each run was started with "
-            "`bipedbench run --backend mujoco --robot walker2d --agent AGENT --seed 0 "
-            "--steps 300000 --threads 1 --no-progress --out DIR` and, if stopped early, "
-            "finishes with `bipedbench run --resume DIR`. Data: `benchmarks/runs/`; curves: "
-            "`benchmarks/learning_curves.png`.",
+            + " --write`. A run stopped early finishes with `bipedbench run --resume DIR`. "
+            "Data: `benchmarks/runs/`; curves: `benchmarks/learning_curves.png`.",
             "",
-            "One seed each, on bipedbench's MuJoCo Walker2d, default reward — the paper's numbers"
-            " come from Roboschool (PyBullet) with 5 seeds and, for ATD3 and ATD3_RNN, the gait"
-            " reward; they are shown for orientation, not as a like-for-like comparison.",
+            "One seed each, default reward, on the simulator in the env column — the paper's"
+            " numbers come from Roboschool (PyBullet) with 5 seeds and, for ATD3 and ATD3_RNN,"
+            " the gait reward; they are shown for orientation, not as a like-for-like"
+            " comparison. Returns from different simulators are not comparable with each other.",
             "",
             *lines,
+            "",
+            "Each run's command (from its `config.json`):",
+            "",
+            *commands,
             END,
         ]
     )
