@@ -105,7 +105,7 @@ class LeanFusedAdam(torch.optim.Adam):
     """``torch.optim.Adam(fused=True)`` with the per-step Python work cut to one kernel call.
 
     ``Adam.step`` re-groups the tensors by device and dtype, runs hooks and a profiler range
-    on every call (skipping that made a TD3 update 1.04× faster on a CPU, RESULTS.md). With
+    on every call (skipping that made a TD3 update 1.05× faster on a CPU, RESULTS.md). With
     one parameter group this is not needed: after the first step (the stock one, which
     creates the state) :meth:`step` calls the same fused kernel on cached lists. The state
     and ``state_dict`` are Adam's, so checkpoints are interchangeable; whenever the fast path
