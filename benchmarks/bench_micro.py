@@ -33,7 +33,7 @@ from bipedbench.robots.registry import ROBOTS
 from bipedbench.training.buffer import ReplayBuffer
 
 sys.path.insert(0, str(Path(__file__).parent))
-from update_batch import random_batch
+from isolated_update import random_batch
 
 
 @pytest.fixture(autouse=True, scope="module")

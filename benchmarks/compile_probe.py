@@ -28,7 +28,7 @@ from bipedbench.agents.common import frozen, soft_update
 from bipedbench.agents.td3 import td3_actor_loss, td3_critic_loss, td3_target
 
 sys.path.insert(0, str(Path(__file__).parent))
-from update_batch import random_batch
+from isolated_update import calls_per_second, random_batch
 
 NETWORKS = ("actor", "q1", "q2", "actor_target", "q1_target", "q2_target")
 
@@ -93,16 +93,6 @@ def make_update(agent_name: str, mode: str) -> tuple[Callable[[], None], float]:
     return update, time.perf_counter() - t0
 
 
-def rate(update: Callable[[], None], seconds: float) -> float:
-    for _ in range(5):
-        update()
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        update()
-        n += 1
-    return n / (time.perf_counter() - t0)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, default=None)
@@ -125,7 +115,7 @@ def main() -> None:
             startup[mode] = seconds
         for _ in range(args.rounds):
             for mode in modes:
-                rates[mode].append(rate(updates[mode][0], args.seconds))
+                rates[mode].append(calls_per_second(updates[mode][0], args.seconds, warmup=5))
         cells = [
             f"{statistics.median(rates[mode]):.1f}/s (first 4 updates {startup[mode]:.1f} s)"
             for mode in modes

@@ -25,8 +25,8 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
+from isolated_update import random_batch
 from results_file import update_results
-from update_batch import random_batch
 
 from bipedbench.agents import get_agent
 from bipedbench.training.config import EnvConfig, RunConfig, TrainConfig

@@ -18,35 +18,17 @@ import argparse
 import shlex
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import torch
 
-from bipedbench.agents import get_agent
-from bipedbench.agents.common import Batch
-
 sys.path.insert(0, str(Path(__file__).parent))
-from update_batch import random_batch
+from isolated_update import update_rate
 
 
 def updates_per_second(agent: str, obs_dim: int, act_dim: int, seconds: float) -> float:
     """Updates/s of ``agent`` at its default (paper) sizes on random batches of 100."""
-    cls = get_agent(agent)
-    model = cls(obs_dim, act_dim, cls.config_class(), torch.device("cpu"))
-    window = model.window
-
-    def batch() -> Batch:
-        return random_batch(window, obs_dim, act_dim)
-
-    b = batch()
-    for _ in range(10):
-        model.update(b)
-    n, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        model.update(b)
-        n += 1
-    return n / (time.perf_counter() - start)
+    return update_rate(agent, seconds, obs_dim, act_dim)
 
 
 def main() -> None:

@@ -36,8 +36,8 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
 from flops import update_flops
+from isolated_update import update_rate
 from results_file import update_results
-from update_batch import random_batch
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"
 
@@ -190,24 +190,13 @@ def run_sb3(c: Candidate, start: int, learn: int, seed: int) -> Measure:
 def isolated_update_rate(c: Candidate, seconds: float, threads: int) -> float:
     """Updates/s of a bipedbench agent on one fixed random batch of 100 (no sampling), with
     the candidate's compute settings (as its Trainer sets them) at ``threads`` threads."""
-    from bipedbench.agents import get_agent
-
     before = torch.get_num_threads()
     torch.set_num_threads(threads)
     torch.set_flush_denormal(c.flush_denormal)
     torch.set_float32_matmul_precision(c.matmul_precision)
-    cls = get_agent(c.agent)
-    model = cls(22, 6, cls.config_class(), torch.device("cpu"))
-    w = model.window
-    b = random_batch(w)
-    for _ in range(10):
-        model.update(b)
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        model.update(b)
-        n += 1
+    rate = update_rate(c.agent, seconds)
     torch.set_num_threads(before)
-    return n / (time.perf_counter() - t0)
+    return rate
 
 
 def matmul_gflops(m: int, k: int, n: int, seconds: float = 1.0) -> float:

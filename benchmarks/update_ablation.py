@@ -17,7 +17,6 @@ import argparse
 import contextlib
 import statistics
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -26,11 +25,10 @@ import torch
 import bipedbench.agents.atd3 as atd3_mod
 import bipedbench.agents.atd3_rnn as rnn_mod
 import bipedbench.agents.td3 as td3_mod
-from bipedbench.agents import get_agent
 
 sys.path.insert(0, str(Path(__file__).parent))
 from flops import update_flops
-from update_batch import random_batch
+from isolated_update import update_rate
 
 ORIGINAL = {"frozen": td3_mod.frozen, "gru_last": rnn_mod.gru_last, "make_adam": td3_mod.make_adam}
 
@@ -70,18 +68,7 @@ def rate(agent: str, frozen: bool, unrolled: bool, lean: bool, seconds: float) -
         mod.frozen = freeze  # type: ignore[assignment]
         mod.make_adam = ORIGINAL["make_adam"] if lean else _stock_adam  # type: ignore[assignment]
     rnn_mod.gru_last = ORIGINAL["gru_last"] if unrolled else _nn_gru  # type: ignore[assignment]
-    cls = get_agent(agent)
-    torch.manual_seed(0)
-    model = cls(22, 6, cls.config_class(), torch.device("cpu"))
-    w = model.window
-    b = random_batch(w)
-    for _ in range(10):
-        model.update(b)
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        model.update(b)
-        n += 1
-    return n / (time.perf_counter() - t0)
+    return update_rate(agent, seconds)
 
 
 def main() -> None:
