@@ -95,7 +95,7 @@ class GRUActor(nn.Module):
         super().__init__()
         self.gru = nn.GRU(obs_dim, gru, batch_first=True)  # parameter holder for gru_last
         self.head = nn.Sequential(
-            nn.Linear(gru, hidden), nn.ReLU(), nn.Linear(hidden, act_dim), nn.Tanh()
+            nn.Linear(gru, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, act_dim), nn.Tanh()
         )
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
@@ -108,8 +108,10 @@ class GRUCritic(nn.Module):
     def __init__(self, obs_dim: int, act_dim: int, gru: int, action: int, hidden: int) -> None:
         super().__init__()
         self.gru = nn.GRU(obs_dim, gru, batch_first=True)
-        self.action = nn.Sequential(nn.Linear(act_dim, action), nn.ReLU())
-        self.head = nn.Sequential(nn.Linear(gru + action, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+        self.action = nn.Sequential(nn.Linear(act_dim, action), nn.ReLU(inplace=True))
+        self.head = nn.Sequential(
+            nn.Linear(gru + action, hidden), nn.ReLU(inplace=True), nn.Linear(hidden, 1)
+        )
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         features = torch.cat([gru_last(self.gru, obs), self.action(action)], dim=-1)

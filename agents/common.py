@@ -14,6 +14,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 import numpy as np
 import torch
 from torch import nn
+from torch.optim import optimizer as torch_optimizer
 
 
 @dataclass
@@ -68,12 +69,16 @@ class Agent(Protocol):
 
 
 def mlp(sizes: Sequence[int], out_act: nn.Module | None = None) -> nn.Sequential:
-    """Linear layers of the given sizes with ReLU between them (and ``out_act`` after)."""
+    """Linear layers of the given sizes with ReLU between them (and ``out_act`` after).
+
+    The ReLUs work in place on the Linear outputs (nothing else reads them): one activation
+    buffer fewer per layer, which made a TD3 update ≈ 1.06× faster on a CPU (RESULTS.md).
+    """
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
         layers.append(nn.Linear(sizes[i], sizes[i + 1]))
         if i < len(sizes) - 2:
-            layers.append(nn.ReLU())
+            layers.append(nn.ReLU(inplace=True))
     if out_act is not None:
         layers.append(out_act)
     return nn.Sequential(*layers)
@@ -101,28 +106,40 @@ class MLPCritic(nn.Module):
         return self.net(torch.cat([obs, action], dim=-1)).squeeze(-1)
 
 
+def _unhooked(step: Any) -> Any:
+    """``step`` without the hook-and-profiler layer torch's ``Optimizer`` adds to it."""
+    return step.__wrapped__ if getattr(step, "hooked", False) else step
+
+
+_ADAM_STEP = _unhooked(torch.optim.Adam.step)
+
+
 class LeanFusedAdam(torch.optim.Adam):
     """``torch.optim.Adam(fused=True)`` with the per-step Python work cut to one kernel call.
 
-    ``Adam.step`` re-groups the tensors by device and dtype, runs hooks and a profiler range
-    on every call (skipping that made a TD3 update 1.05× faster on a CPU, RESULTS.md). With
-    one parameter group this is not needed: after the first step (the stock one, which
-    creates the state) :meth:`step` calls the same fused kernel on cached lists. The state
-    and ``state_dict`` are Adam's, so checkpoints are interchangeable; whenever the fast path
-    does not apply (a closure, a missing gradient, several groups) the stock step runs.
+    Every ``Adam.step`` call runs a hook-and-profiler layer, re-groups the tensors by device
+    and dtype and increments each parameter's step counter separately. With one parameter
+    group none of this is needed: after the first step (the stock one, which creates the
+    state) :meth:`step` increments one tensor holding every step counter (the state's
+    ``step`` entries are views of it) and calls the same fused kernel on cached lists. That
+    made a TD3 update ≈ 1.1× faster on a CPU (RESULTS.md). The state and ``state_dict`` are
+    Adam's, so checkpoints are interchangeable. Whenever the fast path does not apply (a
+    closure, a missing gradient, several groups, step hooks, an active profiler) the stock
+    step runs, with its hooks and profiler range.
     """
 
     def __init__(self, params: Iterable[nn.Parameter], lr: float) -> None:
         super().__init__(params, lr=lr, fused=True)
         self._cached: tuple[list[torch.Tensor], ...] | None = None
+        self._steps: torch.Tensor | None = None  # every parameter's step counter
 
     def load_state_dict(self, state_dict: dict[str, Any]) -> None:
         super().load_state_dict(state_dict)
-        self._cached = None  # the state tensors were replaced
+        self._cached = self._steps = None  # the state tensors were replaced
 
     def __setstate__(self, state: dict[str, Any]) -> None:  # copy.deepcopy, pickle
         super().__setstate__(state)
-        self._cached = None
+        self._cached = self._steps = None
 
     def zero_grad(self, set_to_none: bool = True) -> None:
         if not set_to_none:
@@ -132,28 +149,57 @@ class LeanFusedAdam(torch.optim.Adam):
             for p in group["params"]:
                 p.grad = None
 
-    @torch.no_grad()
     def step(self, closure: Any = None) -> Any:  # type: ignore[override]
+        if closure is None and self._cached is not None and not self._observed():
+            grads = [p.grad for p in self.param_groups[0]["params"]]
+            if all(g is not None for g in grads):
+                self._fused_step(grads)  # type: ignore[arg-type]
+                return None
+        return self._stock_step(closure)
+
+    # torch wraps each optimiser class's ``step`` in its hook-and-profiler layer unless the
+    # method is marked as wrapped; the fast path skips the layer, the stock path keeps it.
+    step.hooked = True  # type: ignore[attr-defined]
+
+    def _observed(self) -> bool:
+        """Whether step hooks or a profiler expect to see this step (the stock path)."""
+        return bool(
+            self._optimizer_step_pre_hooks
+            or self._optimizer_step_post_hooks
+            or torch_optimizer._global_optimizer_pre_hooks
+            or torch_optimizer._global_optimizer_post_hooks
+            or torch._C._autograd._profiler_enabled()
+        )
+
+    @torch.optim.Optimizer.profile_hook_step
+    def _stock_step(self, closure: Any = None) -> Any:
+        """Adam's own step; afterwards the fast path's lists are cached where it applies."""
+        out = _ADAM_STEP(self, closure)
         group = self.param_groups[0]
-        plain = group["amsgrad"] or group.get("decoupled_weight_decay", False)
-        if closure is not None or len(self.param_groups) != 1 or plain:
-            return super().step(closure)
         params = group["params"]
-        grads = [p.grad for p in params]
-        if self._cached is None or any(g is None for g in grads):
-            out = super().step()
-            if all(p in self.state for p in params):
-                states = [self.state[p] for p in params]
-                self._cached = tuple(
-                    [s[key] for s in states] for key in ("exp_avg", "exp_avg_sq", "step")
-                )
-            return out
+        plain = group["amsgrad"] or group.get("decoupled_weight_decay", False)
+        if len(self.param_groups) == 1 and not plain and all(p in self.state for p in params):
+            states = [self.state[p] for p in params]
+            self._steps = torch.stack([s["step"] for s in states])
+            for s, view in zip(states, self._steps.unbind(), strict=True):
+                s["step"] = view  # one add_ on ``self._steps`` increments them all
+            self._cached = tuple(
+                [s[key] for s in states] for key in ("exp_avg", "exp_avg_sq", "step")
+            )
+        else:
+            self._cached = self._steps = None
+        return out
+
+    @torch.no_grad()
+    def _fused_step(self, grads: list[torch.Tensor]) -> None:
+        assert self._cached is not None and self._steps is not None
+        group = self.param_groups[0]
         exp_avgs, exp_avg_sqs, steps = self._cached
+        self._steps.add_(1)
         beta1, beta2 = group["betas"]
-        torch._foreach_add_(steps, 1)
         torch._fused_adam_(
-            params,
-            grads,  # type: ignore[arg-type]
+            group["params"],
+            grads,
             exp_avgs,
             exp_avg_sqs,
             [],
@@ -168,7 +214,6 @@ class LeanFusedAdam(torch.optim.Adam):
             grad_scale=None,
             found_inf=None,
         )
-        return None
 
 
 def make_adam(params: Iterable[nn.Parameter], lr: float) -> torch.optim.Adam:

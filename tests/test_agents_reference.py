@@ -10,6 +10,7 @@ update (unrolled GRU from h0 = 0, frozen critics in the actor step, fused Adam,
 from __future__ import annotations
 
 import copy
+import io
 from typing import Any
 
 import pytest
@@ -192,3 +193,44 @@ def test_lean_fused_adam_skips_parameters_without_gradients_like_adam() -> None:
         opt.step()
     for a, b in zip(lean_params, ref_params, strict=True):
         assert torch.equal(a, b)
+
+
+def test_lean_fused_adam_keeps_step_hooks_and_profiler_ranges() -> None:
+    lean_params, ref_params = _adam_pair()
+    lean, ref = LeanFusedAdam(lean_params, 1e-3), torch.optim.Adam(ref_params, 1e-3, fused=True)
+    calls: list[str] = []
+    pre = lean.register_step_pre_hook(lambda opt, args, kwargs: calls.append("pre"))
+    post = lean.register_step_post_hook(lambda opt, args, kwargs: calls.append("post"))
+    _adam_steps(lean, lean_params, 3, seed=1)
+    assert calls == ["pre", "post"] * 3
+    pre.remove()
+    post.remove()
+    _adam_steps(lean, lean_params, 2, seed=2)  # the fast path again
+    assert calls == ["pre", "post"] * 3
+    with torch.profiler.profile() as prof:
+        _adam_steps(lean, lean_params, 1, seed=3)
+    assert "Optimizer.step#LeanFusedAdam.step" in {e.name for e in prof.events()}
+    _adam_steps(ref, ref_params, 3, seed=1)
+    _adam_steps(ref, ref_params, 2, seed=2)
+    _adam_steps(ref, ref_params, 1, seed=3)
+    for a, b in zip(lean_params, ref_params, strict=True):
+        assert torch.equal(a, b)
+
+
+def test_lean_fused_adam_state_survives_torch_save_and_weights_only_load() -> None:
+    lean_params, ref_params = _adam_pair()
+    lean, ref = LeanFusedAdam(lean_params, 1e-3), torch.optim.Adam(ref_params, 1e-3, fused=True)
+    _adam_steps(lean, lean_params, 4, seed=1)
+    _adam_steps(ref, ref_params, 4, seed=1)
+    buffer = io.BytesIO()
+    torch.save(lean.state_dict(), buffer)
+    buffer.seek(0)
+    loaded = torch.load(buffer, weights_only=True)
+    assert [s["step"].item() for s in loaded["state"].values()] == [4.0] * len(lean_params)
+    restored = LeanFusedAdam(lean_params, 1e-3)
+    restored.load_state_dict(loaded)
+    _adam_steps(restored, lean_params, 3, seed=2)
+    _adam_steps(ref, ref_params, 3, seed=2)
+    for a, b in zip(lean_params, ref_params, strict=True):
+        assert torch.equal(a, b)
+    assert [restored.state[p]["step"].item() for p in lean_params] == [7.0] * len(lean_params)
