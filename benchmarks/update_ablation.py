@@ -7,7 +7,8 @@ Isolated updates (fixed batch of 100, paper sizes), variants in alternating roun
 Variants are made by swapping module-level helpers back to the straightforward version:
 ``frozen`` → no-op (the actor step then also computes the critics' weight gradients),
 ``gru_last`` → ``nn.GRU`` (generic RNN, hidden matmul at step 1 from h0 = 0 included), and
-``make_adam`` → stock ``torch.optim.Adam(fused=True)`` instead of ``LeanFusedAdam``.
+``make_adam`` → stock ``torch.optim.Adam(fused=True)`` instead of ``LeanFusedAdam``, and
+the networks' ReLUs switched from in place to out of place.
 Denormals are flushed in every variant, as the Trainer does.
 """
 
@@ -45,30 +46,54 @@ def _nn_gru(gru: torch.nn.GRU, obs: torch.Tensor) -> torch.Tensor:
     return gru(obs)[0][:, -1]
 
 
-VARIANTS: dict[str, tuple[str, bool, bool, bool]] = {
-    # name: (agent, frozen critics, unrolled GRU, lean Adam)
-    "td3 plain": ("td3", False, True, False),
-    "td3 + frozen critics": ("td3", True, True, False),
-    "td3 + frozen critics + lean Adam (default)": ("td3", True, True, True),
-    "atd3 plain": ("atd3", False, True, False),
-    "atd3 + frozen critics": ("atd3", True, True, False),
-    "atd3 + frozen critics + lean Adam (default)": ("atd3", True, True, True),
-    "atd3_rnn nn.GRU (straightforward)": ("atd3_rnn", False, False, False),
-    "atd3_rnn nn.GRU + frozen critics": ("atd3_rnn", True, False, False),
-    "atd3_rnn unrolled GRU": ("atd3_rnn", False, True, False),
-    "atd3_rnn unrolled GRU + frozen critics": ("atd3_rnn", True, True, False),
-    "atd3_rnn unrolled GRU + frozen critics + lean Adam (default)": ("atd3_rnn", True, True, True),
+VARIANTS: dict[str, tuple[str, bool, bool, bool, bool]] = {
+    # name: (agent, frozen critics, unrolled GRU, lean Adam, in-place ReLU)
+    "td3 plain": ("td3", False, True, False, False),
+    "td3 + frozen critics": ("td3", True, True, False, False),
+    "td3 + frozen critics + lean Adam": ("td3", True, True, True, False),
+    "td3 + frozen critics + lean Adam + in-place ReLU (default)": ("td3", True, True, True, True),
+    "atd3 plain": ("atd3", False, True, False, False),
+    "atd3 + frozen critics": ("atd3", True, True, False, False),
+    "atd3 + frozen critics + lean Adam": ("atd3", True, True, True, False),
+    "atd3 + frozen critics + lean Adam + in-place ReLU (default)": (
+        "atd3",
+        True,
+        True,
+        True,
+        True,
+    ),
+    "atd3_rnn nn.GRU (straightforward)": ("atd3_rnn", False, False, False, False),
+    "atd3_rnn nn.GRU + frozen critics": ("atd3_rnn", True, False, False, False),
+    "atd3_rnn unrolled GRU": ("atd3_rnn", False, True, False, False),
+    "atd3_rnn unrolled GRU + frozen critics": ("atd3_rnn", True, True, False, False),
+    "atd3_rnn unrolled GRU + frozen critics + lean Adam": ("atd3_rnn", True, True, True, False),
+    "atd3_rnn unrolled GRU + frozen critics + lean Adam + in-place ReLU (default)": (
+        "atd3_rnn",
+        True,
+        True,
+        True,
+        True,
+    ),
 }
 
 
-def rate(agent: str, frozen: bool, unrolled: bool, lean: bool, seconds: float) -> float:
+def _out_of_place_relus(agent: Any) -> None:
+    for name in ("actor", "q1", "q2", "actor_target", "q1_target", "q2_target"):
+        for module in getattr(agent, name).modules():
+            if isinstance(module, torch.nn.ReLU):
+                module.inplace = False
+
+
+def rate(
+    agent: str, frozen: bool, unrolled: bool, lean: bool, inplace: bool, seconds: float
+) -> float:
     """Isolated updates/s with the given helpers swapped in."""
     freeze = ORIGINAL["frozen"] if frozen else _no_freeze
     for mod in (td3_mod, atd3_mod, rnn_mod):
         mod.frozen = freeze  # type: ignore[assignment]
         mod.make_adam = ORIGINAL["make_adam"] if lean else _stock_adam  # type: ignore[assignment]
     rnn_mod.gru_last = ORIGINAL["gru_last"] if unrolled else _nn_gru  # type: ignore[assignment]
-    return update_rate(agent, seconds)
+    return update_rate(agent, seconds, prepare=None if inplace else _out_of_place_relus)
 
 
 def main() -> None:
@@ -82,8 +107,8 @@ def main() -> None:
     torch.set_flush_denormal(True)
     results: dict[str, list[float]] = {name: [] for name in VARIANTS}
     for _ in range(args.rounds):
-        for name, (agent, frozen, unrolled, lean) in VARIANTS.items():
-            results[name].append(rate(agent, frozen, unrolled, lean, args.seconds))
+        for name, (agent, *flags) in VARIANTS.items():
+            results[name].append(rate(agent, *flags, args.seconds))
     print(f"{torch.get_num_threads()} threads, medians of {args.rounds} alternating rounds")
     print("| variant | updates/s | GFLOP/s (useful) | × first variant of the agent |")
     print("|---|---|---|---|")
