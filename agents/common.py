@@ -72,7 +72,8 @@ def mlp(sizes: Sequence[int], out_act: nn.Module | None = None) -> nn.Sequential
     """Linear layers of the given sizes with ReLU between them (and ``out_act`` after).
 
     The ReLUs work in place on the Linear outputs (nothing else reads them): one activation
-    buffer fewer per layer, which made a TD3 update ≈ 1.06× faster on a CPU (RESULTS.md).
+    buffer fewer per layer: 1.01× (TD3) to 1.04× (ATD3_RNN) faster updates on a CPU
+    (RESULTS.md).
     """
     layers: list[nn.Module] = []
     for i in range(len(sizes) - 1):
@@ -122,7 +123,7 @@ class LeanFusedAdam(torch.optim.Adam):
     group none of this is needed: after the first step (the stock one, which creates the
     state) :meth:`step` increments one tensor holding every step counter (the state's
     ``step`` entries are views of it) and calls the same fused kernel on cached lists. That
-    made a TD3 update ≈ 1.1× faster on a CPU (RESULTS.md). The state and ``state_dict`` are
+    made TD3 and ATD3 updates 1.07× faster on a CPU (RESULTS.md). The state and ``state_dict`` are
     Adam's, so checkpoints are interchangeable. Whenever the fast path does not apply (a
     closure, a missing gradient, several groups, step hooks, an active profiler) the stock
     step runs, with its hooks and profiler range.
