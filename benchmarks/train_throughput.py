@@ -3,8 +3,9 @@
 Same env (``bipedbench/Walker2d-mujoco-v0``), same protocol (SPEC §3: 400-300 nets, batch 100,
 lr 1e-3, τ 0.005, policy delay 2, target noise 0.2 clipped at 0.5, exploration N(0, 0.1),
 at every episode end as many updates as the episode had steps), same number of random and
-learning steps. Candidates run in alternating rounds in one process (so a change in machine
-load hits all of them); the fp32 matmul peak is measured in the same run. Usage::
+learning steps. Candidates run in rounds in one process, in ABBA order (so a change in
+machine load hits all of them); the fp32 matmul peak is measured at the start and the end of
+the run, and ``--write`` refuses a run in which it moved by more than 10 %. Usage::
 
     python benchmarks/train_throughput.py                  # 2 rounds, 2,000 + 3,000 steps
     python benchmarks/train_throughput.py --threads 1 --write   # also updates RESULTS.md
@@ -40,6 +41,8 @@ from isolated_update import update_rate
 from results_file import update_results
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"
+MAX_DRIFT = 0.10
+"""--write refuses a run whose matmul speed at the end differs this much from the start."""
 
 
 @dataclass(frozen=True)
@@ -247,6 +250,11 @@ def main() -> None:
     )
     parser.add_argument("--write", action="store_true", help="replace the RESULTS.md section")
     parser.add_argument(
+        "--allow-drift",
+        action="store_true",
+        help=f"write even if the matmul speed changed by more than {MAX_DRIFT:.0%} in the run",
+    )
+    parser.add_argument(
         "--section", default="train_throughput", help="RESULTS.md section name (markers)"
     )
     args = parser.parse_args()
@@ -277,7 +285,8 @@ def main() -> None:
         for c in candidates
     }
     for r in range(args.rounds):
-        for c in candidates:
+        # ABBA order: a steady drift in machine speed then hits every candidate alike.
+        for c in candidates if r % 2 == 0 else candidates[::-1]:
             m = runners[c](r)
             steps, updates = m.rates(args.start_steps)
             env_rate[c].append(steps)
@@ -298,13 +307,14 @@ def main() -> None:
     torch.set_float32_matmul_precision("highest")
     peak_end = matmul_gflops(1024, 1024, 1024)
     print(f"fp32 matmul at the end: {peak_end:.0f} GFLOP/s")
+    drift = abs(peak_end - peak) / max(peak, peak_end)
     peak = max(peak, peak_end)  # the best the machine showed in this run
 
     med = statistics.median
-    sb3 = med(env_rate["sb3_td3"]) if "sb3_td3" in candidates else float("nan")
+    sb3 = env_rate.get("sb3_td3")
     rows = [
-        "| agent | env-steps/s | × SB3 | updates/s (end-to-end) | updates/s in training "
-        "| isolated update/s | GFLOP/update | GFLOP/s | % of peak |",
+        "| agent | env-steps/s | × SB3 (each round) | updates/s (end-to-end) "
+        "| updates/s in training | isolated update/s | GFLOP/update | GFLOP/s | % of peak |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for c in candidates:
@@ -312,14 +322,24 @@ def main() -> None:
         rate = med(iso_rate[c]) if c in iso_rate else med(train_rate[c])
         gflops = flops * rate / 1e9
         iso = f"{med(iso_rate[c]):.1f}" if c in iso_rate else "— (in training)"
+        ratio = "—"
+        if sb3 is not None:  # ratios within a round, then their median
+            ratios = [a / b for a, b in zip(env_rate[c], sb3, strict=True)]
+            ratio = f"{med(ratios):.2f}× ({', '.join(f'{x:.2f}' for x in ratios)})"
         rows.append(
-            f"| {c} | {med(env_rate[c]):.1f} | {med(env_rate[c]) / sb3:.2f}× "
+            f"| {c} | {med(env_rate[c]):.1f} | {ratio} "
             f"| {med(upd_rate[c]):.1f} | {med(train_rate[c]):.1f} | {iso} | {flops / 1e9:.3f} "
             f"| {gflops:.1f} | {100 * gflops / peak:.0f} % |"
         )
     table = "\n".join(rows)
     print(table)
-    if args.write:
+    if args.write and drift > MAX_DRIFT and not args.allow_drift:
+        print(
+            f"RESULTS.md not written: the matmul speed changed by {100 * drift:.0f} % between "
+            "the start and the end (another load on the machine); rerun when it is idle, or "
+            "pass --allow-drift"
+        )
+    elif args.write:
         mark_start, mark_end = f"<!-- {args.section}:start -->", f"<!-- {args.section}:end -->"
         command = "python benchmarks/train_throughput.py " + " ".join(sys.argv[1:])
         section = "\n".join(
@@ -330,8 +350,9 @@ def main() -> None:
                 f"Command: `{command.strip()}`. Machine: {info}.",
                 f"fp32 matmul peak in this run: {peak:.0f} GFLOP/s (1024³, the better of the "
                 f"start and the end ({peak_end:.0f})), {small:.0f} GFLOP/s for 100×400 @ "
-                f"400×1200. Medians of {args.rounds} alternating rounds, {args.start_steps} "
-                f"random + {args.learn_steps} learning steps each. SB3's GFLOP/s uses its "
+                f"400×1200. Medians of {args.rounds} rounds in ABBA order, {args.start_steps} "
+                f"random + {args.learn_steps} learning steps each; × SB3 is the median of the "
+                "ratios within each round (listed). SB3's GFLOP/s uses its "
                 "updates/s in training (sampling included), the others their isolated update "
                 "rate. `/no-ftz`: denormals not flushed; `/ftz`: SB3 with bipedbench's "
                 "flush-to-zero setting; `/bf16`: `--matmul-precision medium` (bf16 "
