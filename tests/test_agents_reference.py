@@ -148,6 +148,20 @@ def _adam_pair() -> tuple[list[nn.Parameter], list[nn.Parameter]]:
     return list(net.parameters()), list(twin.parameters())
 
 
+def _lean_and_stock() -> tuple[
+    LeanFusedAdam, list[nn.Parameter], torch.optim.Adam, list[nn.Parameter]
+]:
+    """A LeanFusedAdam and a stock fused Adam on two identical copies of one network."""
+    lean_params, ref_params = _adam_pair()
+    lean = LeanFusedAdam(lean_params, 1e-3)
+    return lean, lean_params, torch.optim.Adam(ref_params, 1e-3, fused=True), ref_params
+
+
+def _assert_equal(params: list[nn.Parameter], others: list[nn.Parameter]) -> None:
+    for a, b in zip(params, others, strict=True):
+        assert torch.equal(a, b)
+
+
 def _adam_steps(opt: torch.optim.Optimizer, params: list[nn.Parameter], n: int, seed: int) -> None:
     g = torch.Generator().manual_seed(seed)
     for _ in range(n):
@@ -158,13 +172,11 @@ def _adam_steps(opt: torch.optim.Optimizer, params: list[nn.Parameter], n: int, 
 
 
 def test_lean_fused_adam_is_bit_identical_to_torch_fused_adam() -> None:
-    lean_params, ref_params = _adam_pair()
-    lean, ref = LeanFusedAdam(lean_params, 1e-3), torch.optim.Adam(ref_params, 1e-3, fused=True)
+    lean, lean_params, ref, ref_params = _lean_and_stock()
     _adam_steps(lean, lean_params, 5, seed=1)
     _adam_steps(ref, ref_params, 5, seed=1)
     assert lean._cached is not None  # steps 2–5 took the direct kernel call
-    for a, b in zip(lean_params, ref_params, strict=True):
-        assert torch.equal(a, b)
+    _assert_equal(lean_params, ref_params)
     # The state dict is Adam's: it loads into a stock Adam and back, and both go on alike.
     stock = torch.optim.Adam(ref_params, 1e-3, fused=True)
     stock.load_state_dict(lean.state_dict())
@@ -172,32 +184,27 @@ def test_lean_fused_adam_is_bit_identical_to_torch_fused_adam() -> None:
     reloaded.load_state_dict(ref.state_dict())
     _adam_steps(reloaded, lean_params, 3, seed=2)
     _adam_steps(stock, ref_params, 3, seed=2)
-    for a, b in zip(lean_params, ref_params, strict=True):
-        assert torch.equal(a, b)
+    _assert_equal(lean_params, ref_params)
     assert reloaded.state[lean_params[0]]["step"].item() == 8
     twin = copy.deepcopy({"params": lean_params, "opt": reloaded})  # as copy.deepcopy(agent)
     _adam_steps(twin["opt"], twin["params"], 2, seed=3)
     _adam_steps(reloaded, lean_params, 2, seed=3)
-    for a, b in zip(lean_params, twin["params"], strict=True):
-        assert torch.equal(a, b)
+    _assert_equal(lean_params, twin["params"])
 
 
 def test_lean_fused_adam_skips_parameters_without_gradients_like_adam() -> None:
-    lean_params, ref_params = _adam_pair()
-    lean, ref = LeanFusedAdam(lean_params, 1e-3), torch.optim.Adam(ref_params, 1e-3, fused=True)
+    lean, lean_params, ref, ref_params = _lean_and_stock()
     _adam_steps(lean, lean_params, 2, seed=1)
     _adam_steps(ref, ref_params, 2, seed=1)
     for opt, params in ((lean, lean_params), (ref, ref_params)):
         opt.zero_grad()
         params[0].grad = torch.ones_like(params[0])  # the other parameters have no gradient
         opt.step()
-    for a, b in zip(lean_params, ref_params, strict=True):
-        assert torch.equal(a, b)
+    _assert_equal(lean_params, ref_params)
 
 
 def test_lean_fused_adam_keeps_step_hooks_and_profiler_ranges() -> None:
-    lean_params, ref_params = _adam_pair()
-    lean, ref = LeanFusedAdam(lean_params, 1e-3), torch.optim.Adam(ref_params, 1e-3, fused=True)
+    lean, lean_params, ref, ref_params = _lean_and_stock()
     calls: list[str] = []
     pre = lean.register_step_pre_hook(lambda opt, args, kwargs: calls.append("pre"))
     post = lean.register_step_post_hook(lambda opt, args, kwargs: calls.append("post"))
@@ -213,13 +220,11 @@ def test_lean_fused_adam_keeps_step_hooks_and_profiler_ranges() -> None:
     _adam_steps(ref, ref_params, 3, seed=1)
     _adam_steps(ref, ref_params, 2, seed=2)
     _adam_steps(ref, ref_params, 1, seed=3)
-    for a, b in zip(lean_params, ref_params, strict=True):
-        assert torch.equal(a, b)
+    _assert_equal(lean_params, ref_params)
 
 
 def test_lean_fused_adam_state_survives_torch_save_and_weights_only_load() -> None:
-    lean_params, ref_params = _adam_pair()
-    lean, ref = LeanFusedAdam(lean_params, 1e-3), torch.optim.Adam(ref_params, 1e-3, fused=True)
+    lean, lean_params, ref, ref_params = _lean_and_stock()
     _adam_steps(lean, lean_params, 4, seed=1)
     _adam_steps(ref, ref_params, 4, seed=1)
     buffer = io.BytesIO()
@@ -231,6 +236,5 @@ def test_lean_fused_adam_state_survives_torch_save_and_weights_only_load() -> No
     restored.load_state_dict(loaded)
     _adam_steps(restored, lean_params, 3, seed=2)
     _adam_steps(ref, ref_params, 3, seed=2)
-    for a, b in zip(lean_params, ref_params, strict=True):
-        assert torch.equal(a, b)
+    _assert_equal(lean_params, ref_params)
     assert [restored.state[p]["step"].item() for p in lean_params] == [7.0] * len(lean_params)
