@@ -16,7 +16,8 @@ episodes, each followed by its updates), the same way for every candidate:
 - env-steps/s: end-to-end (acting, simulating, storing, sampling, updating);
 - updates/s in training: updates ÷ time inside the training call (sampling included);
 - GFLOP/s: useful matmul FLOPs of an update (``benchmarks/flops.py``) × the isolated update
-  rate (fixed batch, no sampling), as a fraction of the matmul peak.
+  rate (fixed batch, no sampling), as a fraction of the 1024³ fp32 matmul rate measured
+  right after it at the same thread count (so a slower machine moves both alike).
 """
 
 from __future__ import annotations
@@ -202,6 +203,18 @@ def isolated_update_rate(c: Candidate, seconds: float, threads: int) -> float:
     return rate
 
 
+def peak_at(threads: int) -> float:
+    """The 1024³ fp32 matmul rate at ``threads`` threads (fp32: highest precision)."""
+    before, precision = torch.get_num_threads(), torch.get_float32_matmul_precision()
+    torch.set_num_threads(threads)
+    torch.set_float32_matmul_precision("highest")
+    try:
+        return matmul_gflops(1024, 1024, 1024, seconds=0.5)
+    finally:
+        torch.set_num_threads(before)
+        torch.set_float32_matmul_precision(precision)
+
+
 def matmul_gflops(m: int, k: int, n: int, seconds: float = 1.0) -> float:
     """Best-of-5 fp32 GFLOP/s of ``(m×k) @ (k×n)``."""
     a, b = torch.randn(m, k), torch.randn(k, n)
@@ -276,6 +289,8 @@ def main() -> None:
     iso_rate: dict[str, list[float]] = {
         c: [] for c in candidates if CANDIDATES[c].agent != "sb3_td3"
     }
+    local_peak: dict[str, list[float]] = {c: [] for c in candidates}
+    """The 1024³ matmul rate right after each measurement, at the same thread count."""
     runners: dict[str, Callable[[int], Measure]] = {
         c: (
             lambda seed, c=CANDIDATES[c]: (run_sb3 if c.agent == "sb3_td3" else run_bipedbench)(
@@ -296,13 +311,15 @@ def main() -> None:
             if CANDIDATES[c].threads == "auto":
                 counts = {t: m.threads.count(t) for t in sorted(set(m.threads))}
                 line += f", threads at episode ends {counts}"
+            # an auto candidate: at the count its tuner chose last
+            threads = int(m.threads[-1]) if m.threads else torch.get_num_threads()
             if c in iso_rate:
-                # an auto candidate: at the count its tuner chose last
-                threads = int(m.threads[-1]) if m.threads else torch.get_num_threads()
                 iso_rate[c].append(
                     isolated_update_rate(CANDIDATES[c], args.update_seconds, threads)
                 )
                 line += f", isolated update {iso_rate[c][-1]:.1f}/s"
+            local_peak[c].append(peak_at(threads))
+            line += f", matmul {local_peak[c][-1]:.0f} GFLOP/s"
             print(line + f", load {os.getloadavg()[0]:.2f}", flush=True)
     torch.set_float32_matmul_precision("highest")
     peak_end = matmul_gflops(1024, 1024, 1024)
@@ -319,8 +336,10 @@ def main() -> None:
     ]
     for c in candidates:
         flops = update_flops(CANDIDATES[c].agent)
-        rate = med(iso_rate[c]) if c in iso_rate else med(train_rate[c])
-        gflops = flops * rate / 1e9
+        rates = iso_rate[c] if c in iso_rate else train_rate[c]
+        gflops = flops * med(rates) / 1e9
+        # each round's rate against the matmul speed measured right after it
+        share = med([flops * r / 1e9 / p for r, p in zip(rates, local_peak[c], strict=True)])
         iso = f"{med(iso_rate[c]):.1f}" if c in iso_rate else "— (in training)"
         ratio = "—"
         if sb3 is not None:  # ratios within a round, then their median
@@ -329,7 +348,7 @@ def main() -> None:
         rows.append(
             f"| {c} | {med(env_rate[c]):.1f} | {ratio} "
             f"| {med(upd_rate[c]):.1f} | {med(train_rate[c]):.1f} | {iso} | {flops / 1e9:.3f} "
-            f"| {gflops:.1f} | {100 * gflops / peak:.0f} % |"
+            f"| {gflops:.1f} | {100 * share:.0f} % |"
         )
     table = "\n".join(rows)
     print(table)
@@ -348,7 +367,7 @@ def main() -> None:
                 f"## Training throughput, {torch.get_num_threads()} thread(s)",
                 "",
                 f"Command: `{command.strip()}`. Machine: {info}.",
-                f"fp32 matmul peak in this run: {peak:.0f} GFLOP/s (1024³, the better of the "
+                f"fp32 matmul in this run: {peak:.0f} GFLOP/s (1024³, the better of the "
                 f"start and the end ({peak_end:.0f})), {small:.0f} GFLOP/s for 100×400 @ "
                 f"400×1200. Medians of {args.rounds} rounds in ABBA order, {args.start_steps} "
                 f"random + {args.learn_steps} learning steps each; × SB3 is the median of the "
@@ -356,7 +375,9 @@ def main() -> None:
                 "updates/s in training (sampling included), the others their isolated update "
                 "rate. `/no-ftz`: denormals not flushed; `/ftz`: SB3 with bipedbench's "
                 "flush-to-zero setting; `/bf16`: `--matmul-precision medium` (bf16 "
-                "multiplies, fp32 accumulation; % of the fp32 peak).",
+                "multiplies, fp32 accumulation; % of the fp32 peak). % of peak: each round's "
+                "GFLOP/s over the 1024³ fp32 matmul rate measured right after it at the same "
+                "thread count, median over rounds.",
                 "",
                 table,
                 mark_end,
