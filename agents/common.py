@@ -151,7 +151,7 @@ class LeanFusedAdam(torch.optim.Adam):
                 p.grad = None
 
     def step(self, closure: Any = None) -> Any:  # type: ignore[override]
-        if closure is None and self._cached is not None and not self._observed():
+        if closure is None and self._cached is not None and self._plain() and not self._observed():
             grads = [p.grad for p in self.param_groups[0]["params"]]
             if all(g is not None for g in grads):
                 self._fused_step(grads)  # type: ignore[arg-type]
@@ -161,6 +161,13 @@ class LeanFusedAdam(torch.optim.Adam):
     # torch wraps each optimiser class's ``step`` in its hook-and-profiler layer unless the
     # method is marked as wrapped; the fast path skips the layer, the stock path keeps it.
     step.hooked = True  # type: ignore[attr-defined]
+
+    def _plain(self) -> bool:
+        """One parameter group with options the direct kernel call passes on."""
+        if len(self.param_groups) != 1:
+            return False
+        group = self.param_groups[0]
+        return not (group["amsgrad"] or group.get("decoupled_weight_decay", False))
 
     def _observed(self) -> bool:
         """Whether step hooks or a profiler expect to see this step (the stock path)."""
@@ -176,10 +183,8 @@ class LeanFusedAdam(torch.optim.Adam):
     def _stock_step(self, closure: Any = None) -> Any:
         """Adam's own step; afterwards the fast path's lists are cached where it applies."""
         out = _ADAM_STEP(self, closure)
-        group = self.param_groups[0]
-        params = group["params"]
-        plain = group["amsgrad"] or group.get("decoupled_weight_decay", False)
-        if len(self.param_groups) == 1 and not plain and all(p in self.state for p in params):
+        params = self.param_groups[0]["params"]
+        if self._plain() and all(p in self.state for p in params):
             states = [self.state[p] for p in params]
             self._steps = torch.stack([s["step"] for s in states])
             for s, view in zip(states, self._steps.unbind(), strict=True):

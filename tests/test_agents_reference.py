@@ -238,3 +238,16 @@ def test_lean_fused_adam_state_survives_torch_save_and_weights_only_load() -> No
     _adam_steps(ref, ref_params, 3, seed=2)
     _assert_equal(lean_params, ref_params)
     assert [restored.state[p]["step"].item() for p in lean_params] == [7.0] * len(lean_params)
+
+
+def test_lean_fused_adam_updates_a_param_group_added_later() -> None:
+    lean, lean_params, ref, ref_params = _lean_and_stock()
+    _adam_steps(lean, lean_params, 2, seed=1)
+    _adam_steps(ref, ref_params, 2, seed=1)
+    extra = [nn.Parameter(torch.ones(3)), nn.Parameter(torch.ones(3))]
+    lean.add_param_group({"params": [extra[0]]})
+    ref.add_param_group({"params": [extra[1]]})
+    _adam_steps(lean, [*lean_params, extra[0]], 2, seed=2)
+    _adam_steps(ref, [*ref_params, extra[1]], 2, seed=2)
+    _assert_equal([*lean_params, extra[0]], [*ref_params, extra[1]])
+    assert not torch.equal(extra[0], torch.ones(3))
