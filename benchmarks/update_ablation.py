@@ -46,34 +46,24 @@ def _nn_gru(gru: torch.nn.GRU, obs: torch.Tensor) -> torch.Tensor:
     return gru(obs)[0][:, -1]
 
 
+_DEFAULT = " + frozen critics + lean Adam + in-place ReLU (default)"
 VARIANTS: dict[str, tuple[str, bool, bool, bool, bool]] = {
-    # name: (agent, frozen critics, unrolled GRU, lean Adam, in-place ReLU)
+    # name: (agent, frozen critics, unrolled GRU, lean Adam, in-place ReLU); each agent's
+    # optimisations are switched on one after another, its last variant is the default.
     "td3 plain": ("td3", False, True, False, False),
     "td3 + frozen critics": ("td3", True, True, False, False),
     "td3 + frozen critics + lean Adam": ("td3", True, True, True, False),
-    "td3 + frozen critics + lean Adam + in-place ReLU (default)": ("td3", True, True, True, True),
+    f"td3{_DEFAULT}": ("td3", True, True, True, True),
     "atd3 plain": ("atd3", False, True, False, False),
     "atd3 + frozen critics": ("atd3", True, True, False, False),
     "atd3 + frozen critics + lean Adam": ("atd3", True, True, True, False),
-    "atd3 + frozen critics + lean Adam + in-place ReLU (default)": (
-        "atd3",
-        True,
-        True,
-        True,
-        True,
-    ),
+    f"atd3{_DEFAULT}": ("atd3", True, True, True, True),
     "atd3_rnn nn.GRU (straightforward)": ("atd3_rnn", False, False, False, False),
     "atd3_rnn nn.GRU + frozen critics": ("atd3_rnn", True, False, False, False),
     "atd3_rnn unrolled GRU": ("atd3_rnn", False, True, False, False),
     "atd3_rnn unrolled GRU + frozen critics": ("atd3_rnn", True, True, False, False),
     "atd3_rnn unrolled GRU + frozen critics + lean Adam": ("atd3_rnn", True, True, True, False),
-    "atd3_rnn unrolled GRU + frozen critics + lean Adam + in-place ReLU (default)": (
-        "atd3_rnn",
-        True,
-        True,
-        True,
-        True,
-    ),
+    f"atd3_rnn unrolled GRU{_DEFAULT}": ("atd3_rnn", True, True, True, True),
 }
 
 
