@@ -56,10 +56,9 @@ def test_a_probe_spans_episode_ends_and_repeats_every_period() -> None:
     seen, update = slow_at(2)
     for _ in range(8):  # short episodes: 4 updates each
         tuner.run(4, update)
-    # The counts take turns: an untimed round, then timed ones; after the first timed round
-    # 2 threads have taken more than twice the best one's whole probe and leave it; 1 thread
-    # finishes its 3 timed updates. Then 20 updates at the faster count, and the next probe.
-    probe = [1, 2, 1, 2, 1, 1]
+    # warm-up + 3 timed at 1 thread; at 2 threads warm-up + 1 (already 2× slower: cut short);
+    # then 20 updates at the faster count, and the next probe.
+    probe = [1] * 4 + [2] * 2
     assert seen == probe + [1] * 20 + probe
     assert tuner.current == 1
 
@@ -93,20 +92,3 @@ def test_updates_turning_slow_start_a_new_probe_before_the_period() -> None:
     tuner.run(30, update)
     assert tuner.current == 2 and tuner.probes == 2
     assert seen[30:35] == [1] * 5  # five slow updates, then the probe
-
-
-def test_a_load_change_during_the_probe_hits_every_count_alike() -> None:
-    # 2 threads are twice as fast, but the machine gets 4× slower 7 updates into the probe.
-    # Timed one count after the other, 1 thread would be timed before the change and 2
-    # threads after it, and 1 thread would win; taking turns, both see the change.
-    tuner = ThreadTuner([1, 2], probe=6, period=1000)
-    calls = {"n": 0}
-
-    def update(i: int) -> None:
-        load = 1.0 if calls["n"] < 7 else 4.0
-        calls["n"] += 1
-        time.sleep(0.002 * load / torch.get_num_threads())
-
-    tuner.run(14, update)
-    assert tuner.probes == 1
-    assert tuner.current == 2

@@ -58,14 +58,12 @@ def parse_threads(value: str | int | None) -> int | str | None:
 class ThreadTuner:
     """Runs updates, choosing the thread count by timing them.
 
-    Every ``period`` updates (and first thing) a probe runs: the candidate counts take turns,
-    one update each, for one untimed round (it warms each pool up) and then ``probe`` timed
-    rounds; the count with the lowest median update time is kept until the next probe.
-    Taking turns, rather than timing one count after the other, means a change in machine
-    load during the probe hits every count alike. A probe may span several :meth:`run`
-    calls (episode ends). A candidate whose timed updates already took twice as long as the
-    best one's whole probe leaves the probe: a 30×-slower setting costs a few updates, not
-    ``probe``. Between probes, ``slow_updates`` updates in a row that each take more than
+    Every ``period`` updates (and first thing), ``probe`` updates run at each candidate count
+    (after one untimed update that warms that pool up); the count with the lowest median
+    update time is kept until the next probe. A probe may span several :meth:`run` calls
+    (episode ends). A candidate whose probe already took twice as long as the best one's
+    whole probe is cut short: a 30×-slower setting costs a few updates, not ``probe``.
+    Between probes, ``slow_updates`` updates in a row that each take more than
     ``slow_factor`` × the chosen count's probe time (another process took a core) start a
     new probe at once.
     """
@@ -92,26 +90,24 @@ class ThreadTuner:
         self.timings: dict[int, float] = {}
         """Median seconds per update of each candidate at the last complete probe."""
         self._since_probe = period  # the first update starts a probe
-        self._turns: list[int] = []  # counts still to run in this probe round, in order
-        self._times: dict[int, list[float]] | None = None  # per count; None: no probe running
-        self._warm = False  # whether the untimed round of this probe is done
-        self._left: dict[int, float] = {}  # counts that left this probe: their median so far
+        self._probing: int | None = None  # index into candidates while probing
+        self._times: list[float] | None = None  # None: the next update is the warm-up
+        self._pending: dict[int, float] = {}
 
     def run(self, n: int, update: Callable[[int], object]) -> None:
         """Calls ``update(i)`` for i in 0..n-1, each at the thread count the tuner picks."""
         for i in range(n):
-            if self._times is None and self._since_probe >= self.period:
-                self._times, self._warm, self._left = {c: [] for c in self.candidates}, False, {}
-                self._turns = list(self.candidates)
-            count = self.current if self._times is None else self._turns[0]
+            if self._probing is None and self._since_probe >= self.period:
+                self._probing, self._times, self._pending = 0, None, {}
+            count = self.current if self._probing is None else self.candidates[self._probing]
             if torch.get_num_threads() != count:
                 torch.set_num_threads(count)
             t0 = time.perf_counter()
             update(i)
-            self._record(count, time.perf_counter() - t0)
+            self._record(time.perf_counter() - t0)
 
-    def _record(self, count: int, seconds: float) -> None:
-        if self._times is None:
+    def _record(self, seconds: float) -> None:
+        if self._probing is None:
             self._since_probe += 1
             if self.current in self.timings:
                 slow = seconds > self.slow_factor * self.timings[self.current]
@@ -119,25 +115,17 @@ class ThreadTuner:
                 if self._slow >= self.slow_updates:
                     self._since_probe = self.period  # the next update starts a probe
             return
-        if self._warm:
-            self._times[count].append(seconds)
-        self._turns.pop(0)
-        if self._turns:
+        if self._times is None:  # warm-up update of this candidate
+            self._times = []
             return
-        # End of a round: drop counts already far slower than the best, then go on or choose.
-        self._warm = True
-        times = self._times
-        medians = {c: statistics.median(t) for c, t in times.items() if t}
-        if medians:
-            best = min(medians, key=medians.__getitem__)
-            for c in [c for c in medians if sum(times[c]) > 2 * medians[best] * self.probe]:
-                if c != best:
-                    self._left[c] = medians[c]
-                    del times[c]
-        self._turns = [c for c in self.candidates if c in times and len(times[c]) < self.probe]
-        if self._turns:
+        self._times.append(seconds)
+        best = min(self._pending.values(), default=float("inf"))
+        if len(self._times) < self.probe and sum(self._times) < 2 * best * self.probe:
             return
-        self.timings = {**self._left, **{c: statistics.median(t) for c, t in times.items()}}
-        self.current = min(self.timings, key=self.timings.__getitem__)
-        self._times, self._since_probe, self._slow = None, 0, 0
-        self.probes += 1
+        self._pending[self.candidates[self._probing]] = statistics.median(self._times)
+        self._probing, self._times = self._probing + 1, None
+        if self._probing == len(self.candidates):
+            self.timings = self._pending
+            self.current = min(self.timings, key=self.timings.__getitem__)
+            self._probing, self._since_probe, self._slow = None, 0, 0
+            self.probes += 1
