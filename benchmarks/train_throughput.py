@@ -87,6 +87,10 @@ class Measure:
     train_updates: int = 0
     threads: list[str] = field(default_factory=list)
     """Thread count at each learning episode's end (bipedbench runs)."""
+    tuner: dict[int, float] | None = None
+    """``--threads auto``: the last probe's median seconds per update of each count."""
+    probes: int = 0
+    """``--threads auto``: how many probes the tuner ran."""
 
     def rates(self, start_steps: int) -> tuple[float, float]:
         """(env-steps/s, updates/s) between the first and last learning-phase episode end."""
@@ -136,6 +140,8 @@ def run_bipedbench(c: Candidate, start: int, learn: int, seed: int) -> Measure:
         trainer.run(progress=False)
         rows = trainer.train_log.rows()
     m.threads = [row["threads"] for row in rows if int(row["updates"]) > 0]
+    if trainer.tuner is not None:
+        m.tuner, m.probes = dict(trainer.tuner.timings), trainer.tuner.probes
     torch.set_num_threads(threads)  # the tuner may have changed it
     return m
 
@@ -310,7 +316,8 @@ def main() -> None:
             line = f"round {r} {c}: {steps:.1f} env-steps/s, {updates:.1f} updates/s"
             if CANDIDATES[c].threads == "auto":
                 counts = {t: m.threads.count(t) for t in sorted(set(m.threads))}
-                line += f", threads at episode ends {counts}"
+                probe = ", ".join(f"{t}: {1e3 * sec:.2f} ms" for t, sec in (m.tuner or {}).items())
+                line += f", threads at episode ends {counts}, {m.probes} probe(s), last {probe}"
             # an auto candidate: at the count its tuner chose last
             threads = int(m.threads[-1]) if m.threads else torch.get_num_threads()
             if c in iso_rate:
