@@ -23,13 +23,14 @@ episodes, each followed by its updates), the same way for every candidate:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import platform
 import statistics
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -197,28 +198,31 @@ def run_sb3(c: Candidate, start: int, learn: int, seed: int) -> Measure:
     return m
 
 
+@contextlib.contextmanager
+def torch_settings(threads: int, matmul_precision: str) -> Iterator[None]:
+    """Torch's thread count and fp32 matmul precision inside the block, restored after it."""
+    before = torch.get_num_threads(), torch.get_float32_matmul_precision()
+    torch.set_num_threads(threads)
+    torch.set_float32_matmul_precision(matmul_precision)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before[0])
+        torch.set_float32_matmul_precision(before[1])
+
+
 def isolated_update_rate(c: Candidate, seconds: float, threads: int) -> float:
     """Updates/s of a bipedbench agent on one fixed random batch of 100 (no sampling), with
     the candidate's compute settings (as its Trainer sets them) at ``threads`` threads."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(threads)
     torch.set_flush_denormal(c.flush_denormal)
-    torch.set_float32_matmul_precision(c.matmul_precision)
-    rate = update_rate(c.agent, seconds)
-    torch.set_num_threads(before)
-    return rate
+    with torch_settings(threads, c.matmul_precision):
+        return update_rate(c.agent, seconds)
 
 
 def peak_at(threads: int) -> float:
     """The 1024³ fp32 matmul rate at ``threads`` threads (fp32: highest precision)."""
-    before, precision = torch.get_num_threads(), torch.get_float32_matmul_precision()
-    torch.set_num_threads(threads)
-    torch.set_float32_matmul_precision("highest")
-    try:
+    with torch_settings(threads, "highest"):
         return matmul_gflops(1024, 1024, 1024, seconds=0.5)
-    finally:
-        torch.set_num_threads(before)
-        torch.set_float32_matmul_precision(precision)
 
 
 def matmul_gflops(m: int, k: int, n: int, seconds: float = 1.0) -> float:
