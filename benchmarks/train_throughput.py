@@ -241,19 +241,24 @@ def matmul_gflops(m: int, k: int, n: int, seconds: float = 1.0) -> float:
     return best
 
 
-def machine() -> str:
-    """CPU model, core count, load, versions."""
+def cpu_model() -> str:
+    """The CPU's model name and the number of CPUs."""
     model = platform.processor() or platform.machine()
     with open("/proc/cpuinfo") as f:
         for line in f:
             if line.startswith("model name"):
                 model = line.split(":", 1)[1].strip()
                 break
+    return f"{model}, {os.cpu_count()} CPUs"
+
+
+def machine() -> str:
+    """CPU model, core count, load, versions."""
     import stable_baselines3
 
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     return (
-        f"{model}, {os.cpu_count()} CPUs, load average {load} at the start; Python "
+        f"{cpu_model()}, load average {load} at the start; Python "
         f"{platform.python_version()}, torch {torch.__version__}, stable-baselines3 "
         f"{stable_baselines3.__version__}, {torch.get_num_threads()} torch threads"
     )
