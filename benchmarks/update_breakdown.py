@@ -11,12 +11,14 @@ Isolated updates (fixed batch of 100, paper sizes, denormals flushed, as in
 - **rest**: the uninstrumented update time minus both: element-wise ops, autograd,
   Python and per-op dispatch.
 
-For each part it prints the share of the update and three fractions of the 1024³ fp32 matmul
-rate measured in the same run: the update as it is (useful FLOPs from ``flops.py`` over the
-whole update time, as ``train_throughput.py`` reports it), the ceiling if the rest cost
-nothing (FLOPs over matmuls + optimiser and targets) and the matmuls alone. It also replays
-each distinct matmul call (same shapes and strides) in a hot loop, to compare the rate of the
-calls inside the update with the rate the same shapes reach in isolation. Usage::
+Each agent runs in blocks (so that a change in this host's load hits every part alike): a
+block times plain updates, then as many instrumented ones, then replays each distinct
+matmul call of them (same shapes and strides) back to back with hot caches, then measures
+the 1024³ fp32 matmul rate. The table gives medians over blocks of each part's time and
+share, and of three fractions of the block's own matmul rate: the update as it is (useful
+FLOPs from ``flops.py`` over the whole update time, as ``train_throughput.py`` reports it),
+the ceiling if the rest cost nothing (over matmuls + optimiser and targets) and the matmuls
+alone; and the matmul rate inside the update against the hot replay. Usage::
 
     python benchmarks/update_breakdown.py --threads 1            # prints the tables
     python benchmarks/update_breakdown.py --threads 1 --write    # also updates RESULTS.md
@@ -40,9 +42,9 @@ from torch.utils._python_dispatch import TorchDispatchMode
 
 sys.path.insert(0, str(Path(__file__).parent))
 from flops import update_flops
-from isolated_update import calls_per_second, random_batch
+from isolated_update import random_batch
 from results_file import update_results
-from train_throughput import cpu_model, peak_at
+from train_throughput import cpu_model, matmul_gflops
 
 from bipedbench.agents import get_agent
 
@@ -104,31 +106,34 @@ class Recorder(TorchDispatchMode):
 
 
 @dataclass
-class Breakdown:
-    agent: str
+class Block:
+    """One block's measurements (ms per update, GFLOP/s)."""
+
     update_ms: float
     matmul_ms: float
     streaming_ms: float
-    useful_gflop: float
-    matmul_gflop: float
-    in_situ_gflops: float
-    isolated_gflops: float
+    hot_matmul_ms: float
     peak: float
 
-    @property
-    def rest_ms(self) -> float:
-        return self.update_ms - self.matmul_ms - self.streaming_ms
 
-    def parts(self) -> tuple[float, float, float]:
-        """Matmuls, optimiser and targets, rest (ms per update)."""
-        return self.matmul_ms, self.streaming_ms, self.rest_ms
+@dataclass
+class Breakdown:
+    """Medians over blocks of an agent's update time, its parts and its fractions of peak."""
 
-    def pct(self, ms: float) -> float:
-        """% of the peak that the useful FLOPs reach in ``ms`` per update."""
-        return 100.0 * self.useful_gflop / (ms / 1e3) / self.peak
+    agent: str
+    useful_gflop: float
+    matmul_gflop: float
+    blocks: list[Block]
+
+    def median(self, f: Callable[[Block], float]) -> float:
+        return statistics.median(f(b) for b in self.blocks)
+
+    def pct(self, ms: Callable[[Block], float]) -> float:
+        """Median over blocks of the % of that block's peak reached in ``ms(block)``."""
+        return self.median(lambda b: 100.0 * self.useful_gflop / (ms(b) / 1e3) / b.peak)
 
 
-def hot_seconds(call: tuple[Any, tuple[Any, ...], dict[str, Any]], reps: int = 30) -> float:
+def hot_seconds(call: tuple[Any, tuple[Any, ...], dict[str, Any]], reps: int = 20) -> float:
     """Seconds per call of one recorded matmul call repeated back to back (hot caches)."""
     func, args, kwargs = call
     for _ in range(3):
@@ -139,34 +144,39 @@ def hot_seconds(call: tuple[Any, tuple[Any, ...], dict[str, Any]], reps: int = 3
     return (time.perf_counter() - t0) / reps
 
 
-def breakdown(agent: str, seconds: float, rounds: int, peak: float) -> Breakdown:
+def breakdown(agent: str, blocks: int, per_block: int) -> Breakdown:
+    """``blocks`` rounds of: ``per_block`` plain updates, as many recorded ones, the recorded
+    matmul calls replayed hot, a short peak measurement (so a load change hits all alike)."""
     cls = get_agent(agent)
     torch.manual_seed(0)
     model = cls(22, 6, cls.config_class(), torch.device("cpu"))
     batch = random_batch(model.window)
-    update: Callable[[], object] = lambda: model.update(batch)  # noqa: E731
-    rate = statistics.median(calls_per_second(update, seconds) for _ in range(rounds))
-    n = 2 * max(10, int(rate * seconds / 4))  # even: as many actor steps as the delay gives
-    recorder = Recorder()
-    with recorder:
+    for _ in range(10):
+        model.update(batch)
+    n = 2 * ((per_block + 1) // 2)  # even: as many actor steps as the policy delay gives
+    measured: list[Block] = []
+    flops = 0.0
+    for _ in range(blocks):
+        t0 = time.perf_counter()
         for _ in range(n):
-            update()
-    # The same calls replayed hot, weighted by how often the update makes each.
-    isolated = 0.0
-    for key, call in recorder.calls.items():
-        isolated += hot_seconds(call) * recorder.counts[key] / n
-    matmul_gflop = recorder.matmul_flops / n / 1e9
-    return Breakdown(
-        agent=agent,
-        update_ms=1e3 / rate,
-        matmul_ms=recorder.matmul_ns / n / 1e6,
-        streaming_ms=recorder.streaming_ns / n / 1e6,
-        useful_gflop=update_flops(agent) / 1e9,
-        matmul_gflop=matmul_gflop,
-        in_situ_gflops=matmul_gflop / (recorder.matmul_ns / n / 1e9),
-        isolated_gflops=matmul_gflop / isolated,
-        peak=peak,
-    )
+            model.update(batch)
+        update_s = (time.perf_counter() - t0) / n
+        recorder = Recorder()
+        with recorder:
+            for _ in range(n):
+                model.update(batch)
+        hot_s = sum(hot_seconds(c) * recorder.counts[k] for k, c in recorder.calls.items()) / n
+        flops = recorder.matmul_flops / n
+        measured.append(
+            Block(
+                update_ms=update_s * 1e3,
+                matmul_ms=recorder.matmul_ns / n / 1e6,
+                streaming_ms=recorder.streaming_ns / n / 1e6,
+                hot_matmul_ms=hot_s * 1e3,
+                peak=matmul_gflops(1024, 1024, 1024, seconds=0.1),
+            )
+        )
+    return Breakdown(agent, update_flops(agent) / 1e9, flops / 1e9, measured)
 
 
 def table(rows: list[Breakdown]) -> str:
@@ -176,14 +186,23 @@ def table(rows: list[Breakdown]) -> str:
         "matmul GFLOP/s in the update / same calls hot |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for b in rows:
-        parts = [f"{ms:.2f} ms ({100 * ms / b.update_ms:.0f} %)" for ms in b.parts()]
+    for r in rows:
+
+        def rest(b: Block) -> float:
+            return b.update_ms - b.matmul_ms - b.streaming_ms
+
+        parts = [
+            f"{r.median(f):.2f} ms ({r.median(lambda b, f=f: 100 * f(b) / b.update_ms):.0f} %)"
+            for f in (lambda b: b.matmul_ms, lambda b: b.streaming_ms, rest)
+        ]
         lines.append(
-            f"| {b.agent} | {b.update_ms:.2f} ms | {' | '.join(parts)} | "
-            f"{b.pct(b.update_ms):.0f} % | "
-            f"{b.pct(b.matmul_ms + b.streaming_ms):.0f} % | {b.pct(b.matmul_ms):.0f} % | "
-            f"{b.useful_gflop:.3f} / {b.matmul_gflop:.3f} | "
-            f"{b.in_situ_gflops:.0f} / {b.isolated_gflops:.0f} |"
+            f"| {r.agent} | {r.median(lambda b: b.update_ms):.2f} ms | {' | '.join(parts)} | "
+            f"{r.pct(lambda b: b.update_ms):.0f} % | "
+            f"{r.pct(lambda b: b.matmul_ms + b.streaming_ms):.0f} % | "
+            f"{r.pct(lambda b: b.matmul_ms):.0f} % | "
+            f"{r.useful_gflop:.3f} / {r.matmul_gflop:.3f} | "
+            f"{r.median(lambda b, g=r.matmul_gflop: g / b.matmul_ms * 1e3):.0f} / "
+            f"{r.median(lambda b, g=r.matmul_gflop: g / b.hot_matmul_ms * 1e3):.0f} |"
         )
     return "\n".join(lines)
 
@@ -191,29 +210,27 @@ def table(rows: list[Breakdown]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--threads", type=int, default=1)
-    parser.add_argument("--rounds", type=int, default=3)
-    parser.add_argument("--seconds", type=float, default=2.0)
+    parser.add_argument("--blocks", type=int, default=15, help="measurement blocks per agent")
+    parser.add_argument("--updates", type=int, default=20, help="updates per block and pass")
     parser.add_argument("--agents", default=",".join(AGENTS))
     parser.add_argument("--write", action="store_true", help="update benchmarks/RESULTS.md")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     torch.set_flush_denormal(True)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    peaks = [peak_at(args.threads)]
-    rows = [breakdown(a, args.seconds, args.rounds, peaks[0]) for a in args.agents.split(",")]
-    peaks.append(peak_at(args.threads))
-    peak = max(peaks)
-    for b in rows:
-        b.peak = peak
+    agents = args.agents.split(",")
+    rows = [breakdown(a, args.blocks, args.updates) for a in agents]
+    peaks = [b.peak for r in rows for b in r.blocks]
     command = "python benchmarks/update_breakdown.py " + " ".join(sys.argv[1:])
     text = (
         f"{START}\n## Where an update's time goes\n\n"
         f"Command: `{command.replace(' --write', '').strip()}`. Machine: {cpu_model()}, "
         f"load average {load} at the start; torch {torch.__version__}, {args.threads} "
-        f"thread(s). fp32 1024³ matmul: {peak:.0f} GFLOP/s (the better of the start "
-        f"{peaks[0]:.0f} and the end {peaks[1]:.0f}). Update times: medians of "
-        f"{args.rounds} rounds of {args.seconds:g} s, uninstrumented; the parts are timed in "
-        "a separate instrumented pass (see the script's docstring).\n\n"
+        f"thread(s). Each agent: {args.blocks} blocks of {args.updates} plain updates, "
+        f"{args.updates} instrumented ones, a hot replay of their matmul calls and a 1024³ "
+        f"fp32 matmul (in this run {min(peaks):.0f}–{max(peaks):.0f} GFLOP/s, median "
+        f"{statistics.median(peaks):.0f}); the table gives medians over blocks, each "
+        "percentage against its own block's matmul rate.\n\n"
         f"{table(rows)}\n{END}"
     )
     print(text)
