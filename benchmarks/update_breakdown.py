@@ -115,22 +115,46 @@ class Block:
     hot_matmul_ms: float
     peak: float
 
+    @property
+    def rest_ms(self) -> float:
+        return self.update_ms - self.matmul_ms - self.streaming_ms
+
 
 @dataclass
 class Breakdown:
-    """Medians over blocks of an agent's update time, its parts and its fractions of peak."""
+    """An agent's blocks and its matmul FLOPs per update (useful and actually run)."""
 
     agent: str
     useful_gflop: float
     matmul_gflop: float
     blocks: list[Block]
 
-    def median(self, f: Callable[[Block], float]) -> float:
-        return statistics.median(f(b) for b in self.blocks)
+    def row(self) -> str:
+        """The table row: medians over blocks, each ratio taken within its block."""
 
-    def pct(self, ms: Callable[[Block], float]) -> float:
-        """Median over blocks of the % of that block's peak reached in ``ms(block)``."""
-        return self.median(lambda b: 100.0 * self.useful_gflop / (ms(b) / 1e3) / b.peak)
+        def median(f: Callable[[Block], float]) -> float:
+            return statistics.median(f(b) for b in self.blocks)
+
+        def pct_of_peak(b: Block, ms: float) -> float:
+            return 100.0 * self.useful_gflop / (ms / 1e3) / b.peak
+
+        def part(f: Callable[[Block], float]) -> str:
+            return f"{median(f):.2f} ms ({median(lambda b: 100 * f(b) / b.update_ms):.0f} %)"
+
+        cells = [
+            self.agent,
+            f"{median(lambda b: b.update_ms):.2f} ms",
+            part(lambda b: b.matmul_ms),
+            part(lambda b: b.streaming_ms),
+            part(lambda b: b.rest_ms),
+            f"{median(lambda b: pct_of_peak(b, b.update_ms)):.0f} %",
+            f"{median(lambda b: pct_of_peak(b, b.matmul_ms + b.streaming_ms)):.0f} %",
+            f"{median(lambda b: pct_of_peak(b, b.matmul_ms)):.0f} %",
+            f"{self.useful_gflop:.3f} / {self.matmul_gflop:.3f}",
+            f"{median(lambda b: self.matmul_gflop / b.matmul_ms * 1e3):.0f} / "
+            f"{median(lambda b: self.matmul_gflop / b.hot_matmul_ms * 1e3):.0f}",
+        ]
+        return "| " + " | ".join(cells) + " |"
 
 
 def hot_seconds(call: tuple[Any, tuple[Any, ...], dict[str, Any]], reps: int = 20) -> float:
@@ -180,31 +204,13 @@ def breakdown(agent: str, blocks: int, per_block: int) -> Breakdown:
 
 
 def table(rows: list[Breakdown]) -> str:
-    lines = [
+    header = [
         "| agent | update | matmuls | optimiser + targets | rest | % of peak: update | "
         "without the rest | matmuls alone | matmul GFLOP per update: useful / run | "
         "matmul GFLOP/s in the update / same calls hot |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
-    for r in rows:
-
-        def rest(b: Block) -> float:
-            return b.update_ms - b.matmul_ms - b.streaming_ms
-
-        parts = [
-            f"{r.median(f):.2f} ms ({r.median(lambda b, f=f: 100 * f(b) / b.update_ms):.0f} %)"
-            for f in (lambda b: b.matmul_ms, lambda b: b.streaming_ms, rest)
-        ]
-        lines.append(
-            f"| {r.agent} | {r.median(lambda b: b.update_ms):.2f} ms | {' | '.join(parts)} | "
-            f"{r.pct(lambda b: b.update_ms):.0f} % | "
-            f"{r.pct(lambda b: b.matmul_ms + b.streaming_ms):.0f} % | "
-            f"{r.pct(lambda b: b.matmul_ms):.0f} % | "
-            f"{r.useful_gflop:.3f} / {r.matmul_gflop:.3f} | "
-            f"{r.median(lambda b, g=r.matmul_gflop: g / b.matmul_ms * 1e3):.0f} / "
-            f"{r.median(lambda b, g=r.matmul_gflop: g / b.hot_matmul_ms * 1e3):.0f} |"
-        )
-    return "\n".join(lines)
+    return "\n".join(header + [r.row() for r in rows])
 
 
 def main() -> None:
