@@ -72,16 +72,17 @@ def gru_last(gru: nn.GRU, obs: torch.Tensor) -> torch.Tensor:
     """Last output of single-layer ``gru`` over ``(B, T, D)`` windows, from a zero hidden state.
 
     Same maths as ``gru(obs)[0][:, -1]`` (PyTorch's gate equations and parameters), unrolled:
-    the input projection of all T steps is one matmul, and the first step skips the
-    hidden-state matmul because h0 = 0 (≈ 25 % faster than ``nn.GRU`` on a CPU for T = 2).
+    the first step skips the hidden-state matmul because h0 = 0, and each step projects its
+    own input. (One ``(B, T, 3H)`` projection sliced per step is slower on a CPU: autograd
+    turns each slice's gradient into a zero-filled ``(B, T, 3H)`` buffer and adds them up.)
     """
-    gates_in = F.linear(obs, gru.weight_ih_l0, gru.bias_ih_l0)  # (B, T, 3H): r, z, n
+    steps = obs.unbind(1)
     b_hr, b_hz, b_hn = gru.bias_hh_l0.chunk(3)
-    i_r, i_z, i_n = gates_in[:, 0].chunk(3, dim=-1)
+    i_r, i_z, i_n = F.linear(steps[0], gru.weight_ih_l0, gru.bias_ih_l0).chunk(3, dim=-1)
     r, z = torch.sigmoid(i_r + b_hr), torch.sigmoid(i_z + b_hz)
     h = (1.0 - z) * torch.tanh(i_n + r * b_hn)
-    for t in range(1, obs.shape[1]):
-        i_r, i_z, i_n = gates_in[:, t].chunk(3, dim=-1)
+    for x in steps[1:]:
+        i_r, i_z, i_n = F.linear(x, gru.weight_ih_l0, gru.bias_ih_l0).chunk(3, dim=-1)
         h_r, h_z, h_n = F.linear(h, gru.weight_hh_l0, gru.bias_hh_l0).chunk(3, dim=-1)
         r, z = torch.sigmoid(i_r + h_r), torch.sigmoid(i_z + h_z)
         h = (1.0 - z) * torch.tanh(i_n + r * h_n) + z * h

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from typing import Any
 
 import torch
 
@@ -43,15 +42,11 @@ def update_rate(
     seconds: float,
     obs_dim: int = 22,
     act_dim: int = 6,
-    prepare: Callable[[Any], None] | None = None,
 ) -> float:
     """Updates/s of a fresh ``agent`` (default config, CPU, ``torch.manual_seed(0)``) on one
-    fixed random batch of 100: no sampling, the current torch settings. ``prepare(agent)``
-    runs on the new agent before the timing (to switch a setting off)."""
+    fixed random batch of 100: no sampling, the current torch settings."""
     cls = get_agent(agent)
     torch.manual_seed(0)
     model = cls(obs_dim, act_dim, cls.config_class(), torch.device("cpu"))
-    if prepare is not None:
-        prepare(model)
     batch = random_batch(model.window, obs_dim, act_dim)
     return calls_per_second(lambda: model.update(batch), seconds)

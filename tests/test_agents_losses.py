@@ -135,9 +135,19 @@ def test_actor_update_is_delayed() -> None:
 def test_gru_last_equals_nn_gru_from_a_zero_hidden_state() -> None:
     torch.manual_seed(0)
     gru = torch.nn.GRU(4, 7, batch_first=True)
+    params = list(gru.parameters())
     for window in (1, 2, 3):
-        x = torch.randn(5, window, 4)
-        torch.testing.assert_close(gru_last(gru, x), gru(x)[0][:, -1])
+        x = torch.randn(5, window, 4, requires_grad=True)
+        out, ref = gru_last(gru, x), gru(x)[0][:, -1]
+        torch.testing.assert_close(out, ref)
+        weights = torch.randn_like(ref)  # a loss that weighs every output differently
+        # window 1: W_hh meets only h0 = 0, so its gradient is zero (unused in gru_last)
+        grads = torch.autograd.grad(
+            (out * weights).sum(), [x, *params], allow_unused=True, materialize_grads=True
+        )
+        ref_grads = torch.autograd.grad((ref * weights).sum(), [x, *params])
+        for g, r in zip(grads, ref_grads, strict=True):
+            torch.testing.assert_close(g, r)
 
 
 def test_atd3_rnn_uses_the_whole_window_in_order() -> None:
