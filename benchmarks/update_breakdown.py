@@ -53,7 +53,6 @@ aten = torch.ops.aten
 MATMULS = {aten.mm.default, aten.addmm.default, aten.bmm.default, aten.baddbmm.default}
 MATMULS |= {aten.mv.default, aten.addmv.default, aten.dot.default}
 STREAMING = {aten._fused_adam_.default, aten._foreach_lerp_.Scalar}
-START, END = "<!-- update_breakdown:start -->", "<!-- update_breakdown:end -->"
 
 
 def matmul_flops(func: Any, args: tuple[Any, ...]) -> float:
@@ -227,9 +226,12 @@ def main() -> None:
     agents = args.agents.split(",")
     rows = [breakdown(a, args.blocks, args.updates) for a in agents]
     peaks = [b.peak for r in rows for b in r.blocks]
+    # one RESULTS.md section per thread count
+    section = "update_breakdown" + ("" if args.threads == 1 else f"_{args.threads}threads")
+    start, end = f"<!-- {section}:start -->", f"<!-- {section}:end -->"
     command = "python benchmarks/update_breakdown.py " + " ".join(sys.argv[1:])
     text = (
-        f"{START}\n## Where an update's time goes\n\n"
+        f"{start}\n## Where an update's time goes, {args.threads} thread(s)\n\n"
         f"Command: `{command.replace(' --write', '').strip()}`. Machine: {cpu_model()}, "
         f"load average {load} at the start; torch {torch.__version__}, {args.threads} "
         f"thread(s). Each agent: {args.blocks} blocks of {args.updates} plain updates, "
@@ -237,11 +239,11 @@ def main() -> None:
         f"fp32 matmul (in this run {min(peaks):.0f}–{max(peaks):.0f} GFLOP/s, median "
         f"{statistics.median(peaks):.0f}); the table gives medians over blocks, each "
         "percentage against its own block's matmul rate.\n\n"
-        f"{table(rows)}\n{END}"
+        f"{table(rows)}\n{end}"
     )
     print(text)
     if args.write:
-        print(f"wrote {update_results(text, START, END)}")
+        print(f"wrote {update_results(text, start, end)}")
 
 
 if __name__ == "__main__":
