@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import torch
 
@@ -35,6 +36,32 @@ def calls_per_second(fn: Callable[[], object], seconds: float, warmup: int = 10)
         fn()
         n += 1
     return n / (time.perf_counter() - t0)
+
+
+def interleaved_seconds(
+    blocks_of: Sequence[Callable[[int], object]], blocks: int, per_block: int
+) -> list[list[float]]:
+    """Seconds per call of each candidate, one entry per block.
+
+    ``blocks_of[i](n)`` makes ``n`` calls of candidate i. The candidates take turns in
+    ``blocks`` blocks in ABBA order, each 2 untimed calls (caches) and ``per_block`` timed
+    ones, so that a change in the machine's load, which lasts longer than a block, hits
+    neighbouring candidates alike.
+    """
+    times: list[list[float]] = [[] for _ in blocks_of]
+    order = list(range(len(blocks_of)))
+    for block in range(blocks):
+        for i in order if block % 2 == 0 else order[::-1]:
+            blocks_of[i](2)
+            t0 = time.perf_counter()
+            blocks_of[i](per_block)
+            times[i].append((time.perf_counter() - t0) / per_block)
+    return times
+
+
+def median_speedup(base: Sequence[float], other: Sequence[float]) -> float:
+    """Median over blocks of ``base``'s time over ``other``'s (how much faster ``other`` ran)."""
+    return statistics.median(b / o for b, o in zip(base, other, strict=True))
 
 
 def update_rate(

@@ -17,15 +17,13 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 
 import torch
 from torch import nn
 
 sys.path.insert(0, str(Path(__file__).parent))
-from isolated_update import random_batch
+from isolated_update import interleaved_seconds, median_speedup, random_batch
 
 from bipedbench.agents import TD3, TD3Config
 from bipedbench.agents.common import Batch, soft_update, target_policy_action
@@ -118,21 +116,18 @@ def check(batch: Batch) -> None:
 def speedup(blocks: int, per_block: int, batch: Batch) -> tuple[float, float, float]:
     """(autograd updates/s, manual updates/s, median within-block speed-up)."""
     ours, probe = make(), make()
-    runs: list[Callable[[], None]] = [
-        lambda: ours.update(batch),
-        lambda: manual_update(probe, batch),
-    ]
-    times: list[list[float]] = [[], []]
-    for blk in range(blocks):
-        for i in (0, 1) if blk % 2 == 0 else (1, 0):
-            for _ in range(2):
-                runs[i]()
-            t0 = time.perf_counter()
-            for _ in range(per_block):
-                runs[i]()
-            times[i].append((time.perf_counter() - t0) / per_block)
-    ratio = statistics.median(a / b for a, b in zip(times[0], times[1], strict=True))
-    return 1 / statistics.median(times[0]), 1 / statistics.median(times[1]), ratio
+
+    def autograd_updates(n: int) -> None:
+        for _ in range(n):
+            ours.update(batch)
+
+    def manual_updates(n: int) -> None:
+        for _ in range(n):
+            manual_update(probe, batch)
+
+    auto, manual = interleaved_seconds([autograd_updates, manual_updates], blocks, per_block)
+    rate = statistics.median
+    return 1 / rate(auto), 1 / rate(manual), median_speedup(auto, manual)
 
 
 def main() -> None:

@@ -39,7 +39,7 @@ from bipedbench.agents.common import Batch
 
 sys.path.insert(0, str(Path(__file__).parent))
 from flops import update_flops
-from isolated_update import random_batch
+from isolated_update import interleaved_seconds, median_speedup, random_batch
 
 ORIGINAL = {"frozen": td3_mod.frozen, "make_adam": td3_mod.make_adam}
 
@@ -134,32 +134,24 @@ class Variant:
             _out_of_place_relus(model)
         return cls(name, (frozen, gru, lean, inplace), model, random_batch(model.window))
 
-    def time_updates(self, n: int) -> None:
-        """Two untimed updates (caches), then the mean time of ``n`` updates."""
-        frozen, gru, lean, _ = self.flags
-        _swap_helpers(frozen, gru, lean)
-        for _ in range(2):
-            self.model.update(self.batch)
-        t0 = time.perf_counter()
+    def run(self, n: int) -> None:
+        """``n`` updates with the variant's helpers swapped in."""
+        _swap_helpers(*self.flags[:3])
         for _ in range(n):
             self.model.update(self.batch)
-        self.seconds.append((time.perf_counter() - t0) / n)
 
 
 def measure(variants: list[Variant], blocks: int, block_seconds: float) -> None:
-    """Blocks of updates of every variant in turn (ABBA order), so that a change in the
-    machine's load hits neighbouring variants alike."""
+    """Fills each variant's per-block update times (``interleaved_seconds``)."""
     probe = variants[0]
-    probe.time_updates(4)
-    n = 2 * max(1, round(block_seconds / probe.seconds.pop() / 2))  # even: actor steps
-    for i in range(blocks):
-        for v in variants if i % 2 == 0 else variants[::-1]:
-            v.time_updates(n)
-
-
-def speedup(v: Variant, base: Variant) -> float:
-    """Median over blocks of base's time / v's time."""
-    return statistics.median(b / a for a, b in zip(v.seconds, base.seconds, strict=True))
+    probe.run(2)
+    t0 = time.perf_counter()
+    probe.run(4)
+    per_update = (time.perf_counter() - t0) / 4
+    n = 2 * max(1, round(block_seconds / per_update / 2))  # even: whole actor-step cycles
+    times = interleaved_seconds([v.run for v in variants], blocks, n)
+    for v, seconds in zip(variants, times, strict=True):
+        v.seconds = seconds
 
 
 def main() -> None:
@@ -186,10 +178,9 @@ def main() -> None:
         for prev, v in zip([variants[0], *variants], variants, strict=False):
             r = 1.0 / statistics.median(v.seconds)
             gflops = update_flops(agent) * r / 1e9
-            step = "—" if v is prev else f"{speedup(v, prev):.2f}×"
-            print(
-                f"| {v.name} | {r:.1f} | {gflops:.1f} | {step} | {speedup(v, variants[0]):.2f}× |"
-            )
+            step = "—" if v is prev else f"{median_speedup(prev.seconds, v.seconds):.2f}×"
+            total = median_speedup(variants[0].seconds, v.seconds)
+            print(f"| {v.name} | {r:.1f} | {gflops:.1f} | {step} | {total:.2f}× |")
 
 
 if __name__ == "__main__":
