@@ -2,7 +2,9 @@
 
 Backends are registered by name with a factory that imports the simulator lazily, so
 ``import bipedbench`` does not load every physics engine. Third-party backends call
-``BACKENDS.register(name, factory)`` where ``factory(robot) -> Backend``.
+``BACKENDS.register(name, factory)`` where ``factory(robot, settings) -> Backend``;
+``settings`` names a simulator settings preset (``"bipedbench"``, ``"roboschool"``) that the
+backend maps onto its own parameters, or rejects with a ``ValueError``.
 """
 
 from __future__ import annotations
@@ -13,27 +15,28 @@ from bipedbench.interface import Backend
 from bipedbench.registry import Registry
 from bipedbench.robots.description import RobotDescription
 
-BackendFactory = Callable[[RobotDescription], Backend]
+BackendFactory = Callable[[RobotDescription, str], Backend]
 
 BACKENDS: Registry[BackendFactory] = Registry("backend")
 
 
-def _pybullet(robot: RobotDescription) -> Backend:
+def _pybullet(robot: RobotDescription, settings: str) -> Backend:
     from bipedbench.backends.pybullet_backend import PyBulletBackend
 
-    return PyBulletBackend(robot)
+    return PyBulletBackend(robot, settings)
 
 
-def _mujoco(robot: RobotDescription) -> Backend:
+def _mujoco(robot: RobotDescription, settings: str) -> Backend:
     from bipedbench.backends.mujoco_backend import MujocoBackend
 
-    return MujocoBackend(robot)
+    return MujocoBackend(robot, settings)
 
 
 BACKENDS.register("pybullet", _pybullet)
 BACKENDS.register("mujoco", _mujoco)
 
 
-def make_backend(name: str, robot: RobotDescription) -> Backend:
-    """Builds backend ``name`` for ``robot``; unknown names raise ``ValueError``."""
-    return BACKENDS.get(name)(robot)
+def make_backend(name: str, robot: RobotDescription, settings: str = "bipedbench") -> Backend:
+    """Builds backend ``name`` for ``robot`` with the simulator settings preset ``settings``;
+    unknown names raise ``ValueError``."""
+    return BACKENDS.get(name)(robot, settings)

@@ -9,7 +9,10 @@ that positions, velocities, contacts and body poses read after a step all belong
 the current state.
 
 Simulator settings (not robot figures): implicit-in-velocity integration
-(``implicitfast``), MuJoCo's default soft contacts and joint limits, condim 3.
+(``implicitfast``), MuJoCo's default soft contacts and joint limits, condim 3. The
+``"roboschool"`` settings preset is the same model: what it changes on PyBullet (link
+damping, contact ERP, internal substeps, stale reads) has no MuJoCo counterpart, so a
+Roboschool-parity env on MuJoCo differs from Roboschool by the simulator alone.
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ from bipedbench.robots.description import (
 )
 
 FLOOR = "floor"
+#: Settings presets this backend accepts (both build the same model, see above).
+SETTINGS = ("bipedbench", "roboschool")
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
 
@@ -50,6 +55,7 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
     root.compiler.inertiafromgeom = "false"
     root.option.timestep = robot.physics_dt
     root.option.integrator = "implicitfast"
+    root.option.gravity = [0.0, 0.0, -robot.gravity]
     # MuJoCo combines the friction of two geoms by their maximum: give both the value.
     friction = [robot.friction, 0.005, 0.0001]
     root.worldbody.add(
@@ -70,9 +76,10 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
         elements[body.name] = el
         if body.parent is None:
             x, z, pitch = robot.planar_joint_names
-            el.add("joint", name=x, type="slide", axis=[1, 0, 0], limited=False)
-            el.add("joint", name=z, type="slide", axis=[0, 0, 1], limited=False)
-            el.add("joint", name=pitch, type="hinge", axis=[0, 1, 0], limited=False)
+            anchor = list(robot.planar_anchor)
+            el.add("joint", name=x, type="slide", axis=[1, 0, 0], limited=False, pos=anchor)
+            el.add("joint", name=z, type="slide", axis=[0, 0, 1], limited=False, pos=anchor)
+            el.add("joint", name=pitch, type="hinge", axis=[0, 1, 0], limited=False, pos=anchor)
         elif body.joint is not None:
             j = body.joint
             el.add(
@@ -97,6 +104,9 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
                 conaffinity=robot_affinity,
                 **_geom_attributes(geom),
             )
+    for site in robot.sites:
+        parent = root.worldbody if site.body is None else elements[site.body]
+        parent.add("site", name=site.name, pos=list(site.pos))
     if robot.self_collision:
         excluded = {
             tuple(sorted((body.name, other)))
@@ -155,8 +165,11 @@ class MujocoBackend:
 
     name: ClassVar[str] = "mujoco"
 
-    def __init__(self, robot: RobotDescription) -> None:
+    def __init__(self, robot: RobotDescription, settings: str = "bipedbench") -> None:
+        if settings not in SETTINGS:
+            raise ValueError(f"unknown MuJoCo settings {settings!r}; known: {', '.join(SETTINGS)}")
         self.robot = robot
+        self.settings = settings
         self.physics = mjcf.Physics.from_mjcf_model(build_mjcf(robot))
         self._model = self.physics.model.ptr
         self._data = self.physics.data.ptr
@@ -182,6 +195,7 @@ class MujocoBackend:
         body_of_geom = np.asarray(self._model.geom_bodyid)
         self._foot_of_geom = [feet.index(b) if b in feet else -1 for b in body_of_geom.tolist()]
         self._body_ids = {b.name: m.name2id(b.name, "body") for b in robot.bodies}
+        self._site_ids = np.array([m.name2id(site.name, "site") for site in robot.sites], int)
         self._velocity = np.zeros(6)
         self._diverged = False
         self._state_buffer_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
@@ -229,6 +243,7 @@ class MujocoBackend:
             joint_pos=d.qpos[self._qpos_idx],
             joint_vel=d.qvel[self._qvel_idx],
             joint_torque=d.actuator_force[self._actuators],
+            site_pos=d.site_xpos[self._site_ids],
             diverged=self._diverged,
             **self._contacts(),
         )

@@ -13,12 +13,23 @@ Self-collision then excludes each link's ancestors
 (``URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS``), which is the description's rule
 (:meth:`~bipedbench.robots.description.RobotDescription.collision_excluded`).
 
-Simulator settings (not robot figures), chosen to match Roboschool's ``Walker2DBulletEnv``
-where it set them: 5 solver iterations per physics step, no link damping (PyBullet's
-default 0.04 is switched off), joint damping from the description, the default velocity
-motors disabled. PyBullet multiplies the friction of the two bodies in contact, so the
-floor gets 1.0 and the robot the description's friction. Joint armature is not modelled
-by PyBullet.
+Simulator settings (not robot figures) come in two presets (:data:`SETTINGS`):
+
+- ``"bipedbench"`` (the v0 envs): 5 solver iterations per physics step (Roboschool's), no
+  link damping (PyBullet's default 0.04 is switched off), PyBullet's default contact ERP,
+  one ``stepSimulation`` per physics step with the torques set before each, and state
+  read after a fresh forward-kinematics and collision pass, so that poses and contacts
+  belong to the current state. The floor gets friction 1.0 and the robot the
+  description's (PyBullet multiplies the two).
+- ``"roboschool"`` (Walker2d v1): PyBullet used as pybullet_envs' ``Walker2DBulletEnv``
+  uses it — link damping left at PyBullet's 0.04, contact ERP 0.9, one ``stepSimulation``
+  of ``substeps`` internal substeps with the torques set once, and the torso pose, the
+  site positions and the contacts read as that call left them (the link poses of the
+  last internal substep before its integration, one substep stale). Floor and robot each
+  get √friction (pybullet_envs: 0.8 × 0.8).
+
+In both, joint damping comes from the description and the default velocity motors are
+disabled. Joint armature is not modelled by PyBullet.
 """
 
 from __future__ import annotations
@@ -49,8 +60,41 @@ from bipedbench.robots.description import (
 )
 
 SOLVER_ITERATIONS = 5
-GRAVITY = -9.81
 _WORLD = "world"
+
+
+@dataclass(frozen=True)
+class PyBulletSettings:
+    """How PyBullet is stepped and read (see the module docstring).
+
+    Attributes:
+        link_damping: PyBullet's linear and angular link damping (its default is 0.04).
+        contact_erp: the default contact ERP, or ``None`` for PyBullet's own.
+        internal_substeps: one ``stepSimulation`` call takes the robot's ``substeps``
+            internal steps with torques set once (pybullet_envs); else one call per step.
+        stale_reads: read poses and contacts as ``stepSimulation`` left them, without a
+            forward-kinematics or collision pass of the current state.
+        split_friction: floor and robot each get √friction (else floor 1, robot friction).
+    """
+
+    link_damping: float | None = 0.0
+    contact_erp: float | None = None
+    internal_substeps: bool = False
+    stale_reads: bool = False
+    split_friction: bool = False
+
+
+#: The settings presets (``RobotModel.sim_settings`` names one).
+SETTINGS: dict[str, PyBulletSettings] = {
+    "bipedbench": PyBulletSettings(),
+    "roboschool": PyBulletSettings(
+        link_damping=None,
+        contact_erp=0.9,
+        internal_substeps=True,
+        stale_reads=True,
+        split_friction=True,
+    ),
+}
 
 
 def build_urdf(robot: RobotDescription) -> str:
@@ -70,11 +114,32 @@ def build_urdf(robot: RobotDescription) -> str:
         f'  <joint name="{z_name}" type="prismatic"><parent link="{x_name}_link"/>'
         f'<child link="{z_name}_link"/><axis xyz="0 0 1"/>{unlimited}</joint>',
     ]
+    pitch_parent = f"{z_name}_link"
+    root = robot.root
+    if any(robot.planar_anchor):
+        # The hinge sits away from the root frame: a massless pitch link at the anchor,
+        # the root fixed to it (as PyBullet's MJCF importer builds Roboschool's walker).
+        anchor = np.asarray(root.pos) + quat_to_matrix(root.quat) @ np.asarray(robot.planar_anchor)
+        pitch_parent = f"{pitch_name}_link"
+        rpy = " ".join(repr(float(v)) for v in quat_to_rpy(*root.quat))
+        offset = " ".join(repr(-float(v)) for v in robot.planar_anchor)
+        lines += [
+            f'  <link name="{pitch_parent}"><inertial><mass value="0"/>'
+            '<inertia ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"/></inertial></link>',
+            f'  <joint name="{pitch_name}" type="continuous"><parent link="{z_name}_link"/>'
+            f'<child link="{pitch_parent}"/>'
+            f'<origin xyz="{" ".join(repr(float(v)) for v in anchor)}" rpy="{rpy}"/>'
+            '<axis xyz="0.0 1.0 0.0"/><dynamics damping="0.0" friction="0"/></joint>',
+            f'  <joint name="{pitch_parent}_fixed" type="fixed"><parent link="{pitch_parent}"/>'
+            f'<child link={quoteattr(root.name)}/><origin xyz="{offset}" rpy="0 0 0"/></joint>',
+        ]
     for body in robot.bodies:
         lines.append(_link_xml(body.name, body.inertial, body.geoms))
+        if body.parent is None and pitch_parent != f"{z_name}_link":
+            continue  # attached to the pitch link above
         if body.parent is None:
             parent, jtype, name, axis, limit, damping = (
-                f"{z_name}_link",
+                pitch_parent,
                 "continuous",
                 pitch_name,
                 (0.0, 1.0, 0.0),
@@ -188,19 +253,36 @@ class PyBulletBackend:
 
     name: ClassVar[str] = "pybullet"
 
-    def __init__(self, robot: RobotDescription) -> None:
+    def __init__(self, robot: RobotDescription, settings: str = "bipedbench") -> None:
+        try:
+            self._settings = config = SETTINGS[settings]
+        except KeyError:
+            known = ", ".join(SETTINGS)
+            raise ValueError(f"unknown PyBullet settings {settings!r}; known: {known}") from None
+        if config.internal_substeps and isinstance(robot.actuators[0], PDActuator):
+            raise ValueError(f"{settings!r} settings: internal substeps cannot run a PD law")
         self.robot = robot
+        self.settings = settings
         self._p = p = _Client()
-        p.setGravity(0, 0, GRAVITY)
+        p.setGravity(0, 0, -robot.gravity)
+        if config.internal_substeps:
+            step_params = {"fixedTimeStep": robot.control_dt, "numSubSteps": robot.substeps}
+        else:
+            step_params = {"fixedTimeStep": robot.physics_dt, "numSubSteps": 0}
         p.setPhysicsEngineParameter(
-            fixedTimeStep=robot.physics_dt,
+            **step_params,
             numSolverIterations=SOLVER_ITERATIONS,
-            numSubSteps=0,
             deterministicOverlappingPairs=1,
         )
+        if config.contact_erp is not None:
+            p.setDefaultContactERP(config.contact_erp)
+        if config.split_friction:
+            floor_friction = robot_friction = float(np.sqrt(robot.friction))
+        else:
+            floor_friction, robot_friction = 1.0, robot.friction
         plane = p.createCollisionShape(pybullet.GEOM_PLANE)
         self._floor = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=plane)
-        p.changeDynamics(self._floor, -1, lateralFriction=1.0, restitution=0.0)
+        p.changeDynamics(self._floor, -1, lateralFriction=floor_friction, restitution=0.0)
 
         flags = pybullet.URDF_USE_INERTIA_FROM_FILE
         if robot.self_collision:
@@ -226,19 +308,29 @@ class PyBulletBackend:
         p.setJointMotorControlArray(
             self._body, self._movable, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(self._movable)
         )
+        damping = (
+            {}
+            if config.link_damping is None
+            else {"linearDamping": config.link_damping, "angularDamping": config.link_damping}
+        )
         for link in self._link_index.values():
             p.changeDynamics(
-                self._body,
-                link,
-                lateralFriction=robot.friction,
-                restitution=0.0,
-                linearDamping=0.0,
-                angularDamping=0.0,
+                self._body, link, lateralFriction=robot_friction, restitution=0.0, **damping
             )
         self._joints = [joint_index[j] for j in robot.sagittal_joints]
         self._torso = self._link_index[sim_robot.root.name]
         self._feet = [self._link_index[f] for f in sim_robot.feet]
         self._planar = [joint_index[n] for n in robot.planar_joint_names]
+        # Sites: (PyBullet link, position in that link's frame), or a fixed world point.
+        self._site_links = sorted(
+            {self._link_index[site.body] for site in sim_robot.sites if site.body is not None}
+        )
+        self._site_rows = [
+            (None, np.asarray(site.pos, float))
+            if site.body is None
+            else (self._site_links.index(self._link_index[site.body]), np.asarray(site.pos, float))
+            for site in sim_robot.sites
+        ]
 
         self._is_pd = isinstance(robot.actuators[0], PDActuator)
         if self._is_pd:
@@ -262,7 +354,8 @@ class PyBulletBackend:
             p.resetJointState(self._body, j, float(q), 0.0)
         self._torque = np.zeros(6)
         self._steps = 0
-        p.performCollisionDetection()
+        if not self._settings.stale_reads:
+            p.performCollisionDetection()
         return self.state()
 
     def step(self, action: np.ndarray) -> BipedState:
@@ -278,6 +371,12 @@ class PyBulletBackend:
                     self._body, self._joints, pybullet.TORQUE_CONTROL, forces=self._torque
                 )
                 p.stepSimulation()
+        elif self._settings.internal_substeps:
+            self._torque = action * self._max_torque
+            p.setJointMotorControlArray(
+                self._body, self._joints, pybullet.TORQUE_CONTROL, forces=self._torque
+            )
+            p.stepSimulation()  # robot.substeps internal steps
         else:
             self._torque = action * self._max_torque
             for _ in range(self.robot.substeps):
@@ -287,9 +386,10 @@ class PyBulletBackend:
                 )
                 p.stepSimulation()
         self._steps += 1
-        # Contacts of the current configuration (stepSimulation reports those found
-        # before its integration).
-        p.performCollisionDetection()
+        if not self._settings.stale_reads:
+            # Contacts of the current configuration (stepSimulation reports those found
+            # before its integration).
+            p.performCollisionDetection()
         return self.state()
 
     # --- reading -----------------------------------------------------------------
@@ -301,8 +401,9 @@ class PyBulletBackend:
     def state(self) -> BipedState:
         p = self._p
         q, qd = self._joint_pos_vel()
+        fresh = not self._settings.stale_reads
         link = p.getLinkState(
-            self._body, self._torso, computeLinkVelocity=1, computeForwardKinematics=1
+            self._body, self._torso, computeLinkVelocity=1, computeForwardKinematics=fresh
         )
         (cx, cy, cz), frame_pos, frame_quat, (vx, vy, vz), (wx, wy, wz) = (
             link[0],
@@ -336,7 +437,26 @@ class PyBulletBackend:
             joint_torque=np.array(self._torque, dtype=float),
             foot_contact=foot_contact,
             foot_other_contact=other,
+            site_pos=self._site_positions(fresh),
         )
+
+    def _site_positions(self, fresh: bool) -> np.ndarray:
+        if not self._site_rows:
+            return np.zeros((0, 3))
+        frames = []
+        for s in self._p.getLinkStates(
+            self._body, self._site_links, computeForwardKinematics=fresh
+        ):
+            x, y, z, w = s[5]
+            frames.append((np.asarray(s[4]), quat_to_matrix((w, x, y, z))))
+        out = np.empty((len(self._site_rows), 3))
+        for i, (link, local) in enumerate(self._site_rows):
+            if link is None:
+                out[i] = local
+            else:
+                pos, rot = frames[link]
+                out[i] = pos + rot @ local
+        return out
 
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         links = {}

@@ -47,7 +47,7 @@ def time_env(env_id: str, actions: np.ndarray) -> float:
 def time_raw_mujoco(robot: str, actions: np.ndarray) -> float:
     import mujoco
 
-    backend = make_backend("mujoco", ROBOTS.get(robot).description)
+    backend = make_backend("mujoco", ROBOTS.get(robot).model("v0").description)
     model, data = backend._model, backend._data
     substeps = backend.robot.substeps
     backend.reset(np.zeros(6))
@@ -63,7 +63,7 @@ def time_raw_mujoco(robot: str, actions: np.ndarray) -> float:
 def time_raw_pybullet(robot: str, actions: np.ndarray) -> float:
     import pybullet
 
-    backend = make_backend("pybullet", ROBOTS.get(robot).description)
+    backend = make_backend("pybullet", ROBOTS.get(robot).model("v0").description)
     p, body, joints = backend._p, backend._body, backend._joints
     scale = np.array(
         [getattr(a, "max_torque", getattr(a, "effort", 0.0)) for a in backend.robot.actuators]
@@ -116,8 +116,10 @@ def main() -> None:
     }
     for robot in ROBOTS.names():
         for backend, raw in (("mujoco", time_raw_mujoco), ("pybullet", time_raw_pybullet)):
-            eid = bipedbench.env_id(robot, backend)
-            candidates[eid] = lambda eid=eid: time_env(eid, actions)
+            for version in sorted(ROBOTS.get(robot).versions):
+                eid = bipedbench.env_id(robot, backend, version)
+                candidates[eid] = lambda eid=eid: time_env(eid, actions)
+            # the simulator alone, stepping the v0 model one physics step per call
             candidates[f"raw {backend} {robot}"] = lambda raw=raw, robot=robot: raw(robot, actions)
     rates: dict[str, list[float]] = {name: [] for name in candidates}
     for _ in range(args.rounds):

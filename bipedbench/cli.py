@@ -120,6 +120,38 @@ def parse_agent_flags(args: list[str], agent: str) -> dict[str, str]:
     return out
 
 
+def _run_env(path: str | None) -> EnvConfig | None:
+    """The env a run directory trained on (robot envs only), or ``None``."""
+    if path is None or not (Path(path) / "config.json").is_file():
+        return None
+    from bipedbench.training.loop import read_run_config
+
+    try:
+        env = read_run_config(Path(path)).env
+    except ValueError:
+        return None  # load_policy reports what is wrong with the run
+    return None if env.env else env
+
+
+def parse_env_kwargs(text: str | None) -> dict[str, Any]:
+    """``KEY=VALUE[,KEY=VALUE…]`` → a dict; values that read as JSON (numbers, true/false,
+    null) become those, anything else stays a string."""
+    out: dict[str, Any] = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ConfigError(
+                f"--env-kwargs takes KEY=VALUE pairs separated by commas, got {item!r}"
+            )
+        try:
+            out[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key.strip()] = value.strip()
+    return out
+
+
 @app.command()
 def agents(
     name: Annotated[str | None, typer.Argument(help="Show this agent's hyper-parameters.")] = None,
@@ -157,6 +189,19 @@ def run(
     env: Annotated[
         str | None,
         typer.Option(help="Any Gymnasium id with Box spaces, instead of --backend/--robot."),
+    ] = None,
+    env_version: Annotated[
+        str | None,
+        typer.Option(
+            help="Env version of the robot, e.g. v0 (default: its latest, `bipedbench envs`)."
+        ),
+    ] = None,
+    env_kwargs: Annotated[
+        str | None,
+        typer.Option(
+            help="Env keyword arguments KEY=VALUE[,KEY=VALUE…], e.g. joint_ranges=roboschool "
+            "(Walker2d v1: paper | roboschool)."
+        ),
     ] = None,
     agent: Annotated[str, typer.Option(help="A registered agent (`bipedbench agents`).")] = (
         "atd3_rnn"
@@ -248,9 +293,15 @@ def run(
             trainer.resume(resume)
             typer.echo(f"Resuming {resume} at step {trainer.state.step}.")
         else:
-            if env is not None and (_given(ctx, "backend") or _given(ctx, "robot")):
-                raise ConfigError("--env replaces --backend/--robot: give one or the other")
-            env_config = EnvConfig(None, None, env) if env else EnvConfig(backend, robot, None)
+            if env is not None and any(_given(ctx, p) for p in ("backend", "robot", "env_version")):
+                raise ConfigError(
+                    "--env replaces --backend/--robot/--env-version: give one or the other"
+                )
+            kwargs = parse_env_kwargs(env_kwargs)
+            if env:
+                env_config = EnvConfig(None, None, env, env_kwargs=kwargs)
+            else:
+                env_config = EnvConfig(backend, robot, None, version=env_version, env_kwargs=kwargs)
             agent_cls = get_agent(agent)
             overrides = parse_agent_flags(list(ctx.args), agent)
             agent_config = with_overrides(agent_cls.config_class(), overrides, f"agent {agent}")
@@ -331,7 +382,14 @@ def eval_(
         elif backend is not None or robot is not None:
             if config.env.env and robot is None:
                 raise ConfigError(f"the run was trained on --env {config.env.env}; give --robot")
-            env_config = EnvConfig(backend or config.env.backend, robot or config.env.robot, None)
+            if config.env.env:
+                env_config = EnvConfig(backend or "pybullet", robot, None)
+            else:  # same version and env kwargs, another backend or robot
+                env_config = dataclasses.replace(
+                    config.env,
+                    backend=backend or config.env.backend,
+                    robot=robot or config.env.robot,
+                )
         environment = make_env(env_config)
         agent, step = restore_agent(run_dir, environment, policy, device)
     except (ValueError, OSError) as exc:
@@ -365,18 +423,22 @@ def envs() -> None:
     from bipedbench.envs import env_id
     from bipedbench.robots.registry import ROBOTS
 
-    table = Table("env id", "robot", "backend", "control step", "max steps")
+    table = Table("env id", "robot", "backend", "control step", "max steps", "env kwargs")
     table.columns[0].no_wrap = True
     for robot in ROBOTS.names():
         spec = ROBOTS.get(robot)
-        for backend in BACKENDS.names():
-            table.add_row(
-                env_id(robot, backend),
-                robot,
-                backend,
-                f"{spec.description.control_dt * 1000:g} ms",
-                str(spec.task.max_episode_steps),
-            )
+        for version in sorted(spec.versions):
+            model = spec.model(version)
+            for backend in BACKENDS.names():
+                latest = " (latest)" if version == spec.latest else ""
+                table.add_row(
+                    env_id(robot, backend, version) + latest,
+                    robot,
+                    backend,
+                    f"{model.description.control_dt * 1000:g} ms",
+                    str(model.task.max_episode_steps),
+                    ", ".join(spec.kwargs(version)) or "—",
+                )
     console.print(table, crop=False)
 
 
@@ -385,8 +447,10 @@ def rollout(
     run_dir_or_checkpoint: str | None = typer.Argument(
         None, help="A training run directory or checkpoint (else use --policy)."
     ),
-    backend: str = typer.Option("mujoco", help="Simulator backend."),
-    robot: str = typer.Option("walker2d", help="Robot name."),
+    backend: str | None = typer.Option(
+        None, help="Simulator backend (default: the run's, else mujoco)."
+    ),
+    robot: str | None = typer.Option(None, help="Robot name (default: the run's, else walker2d)."),
     episodes: int = typer.Option(1, min=1, help="Episodes, one rerun recording each."),
     rrd: str = typer.Option("rollout.rrd", help="Output .rrd file."),
     seed: int = typer.Option(0, help="Episode i resets with seed + i."),
@@ -404,10 +468,23 @@ def rollout(
     from bipedbench.rerun_log import check_writable, spawn_viewer, write_rrd
     from bipedbench.robots.registry import ROBOTS
     from bipedbench.rollout import Policy, load_policy, make_env, make_policy, run_rollout
+    from bipedbench.training.environment import make_env as make_config_env
 
     def fail(message: str, code: int = 2) -> typer.Exit:
         return _fail(message, code)
 
+    trained = _run_env(run_dir_or_checkpoint)
+    if trained is not None:
+        told = {"backend": backend, "robot": robot}
+        for name, value in told.items():
+            if value is not None and value != getattr(trained, name):
+                typer.echo(
+                    f"note: the run trained on {name} {getattr(trained, name)}; using {value}"
+                )
+        trained = dataclasses.replace(
+            trained, backend=backend or trained.backend, robot=robot or trained.robot
+        )
+    backend, robot = backend or "mujoco", robot or "walker2d"
     for kind, name, registry in (("backend", backend, BACKENDS), ("robot", robot, ROBOTS)):
         if name not in registry:
             raise fail(f"unknown {kind} {name!r}; known: {', '.join(registry.names())}")
@@ -423,7 +500,10 @@ def rollout(
             act = make_policy(policy_name, seed)
     except (OSError, ValueError) as e:
         raise fail(str(e)) from None
-    env = make_env(robot, backend)
+    try:
+        env = make_env(robot, backend) if trained is None else make_config_env(trained)
+    except ValueError as e:
+        raise fail(str(e)) from None
     try:
         if act is None:
             try:

@@ -1,8 +1,9 @@
 """Gymnasium environments: one env class for every robot × backend.
 
-Ids: ``bipedbench/<Robot>-<backend>-v0`` (e.g. ``bipedbench/Walker2d-mujoco-v0``),
-registered on ``import bipedbench``. An id never changes behaviour in place: any change
-of observation, reward, dynamics or termination gets a new version.
+Ids: ``bipedbench/<Robot>-<backend>-<version>`` (e.g. ``bipedbench/Walker2d-mujoco-v1``),
+registered on ``import bipedbench``, one per robot × backend × released version. An id
+never changes behaviour in place: any change of observation, reward, dynamics or
+termination gets a new version, and the old one stays registered.
 """
 
 from __future__ import annotations
@@ -20,20 +21,29 @@ from bipedbench.rewards.default import DEFAULT_TERMS
 from bipedbench.robots.registry import ROBOTS
 from bipedbench.task import ACTION_DIM, OBS_CLIP, OBS_DIM, WalkTask
 
-VERSION = "v0"
 _REWARD_KEYS = tuple(f"reward_{t}" for t in DEFAULT_TERMS)
 
 
-def env_id(robot: str, backend: str) -> str:
-    """The Gymnasium id of ``robot`` on ``backend``; unknown names raise ``ValueError``."""
+def env_id(robot: str, backend: str, version: str | None = None) -> str:
+    """The Gymnasium id of ``robot`` on ``backend`` at ``version`` (default: the robot's
+    latest); unknown names raise ``ValueError``."""
     spec = ROBOTS.get(robot)
     BACKENDS.get(backend)
-    return f"bipedbench/{spec.env_name}-{backend}-{VERSION}"
+    version = version or spec.latest
+    if version not in spec.versions:
+        known = ", ".join(sorted(spec.versions))
+        raise ValueError(f"{spec.env_name} has no version {version!r}; known: {known}")
+    return f"bipedbench/{spec.env_name}-{backend}-{version}"
 
 
 def registered_env_ids() -> list[str]:
     """Every bipedbench env id, sorted."""
-    return sorted(env_id(r, b) for r in ROBOTS.names() for b in BACKENDS.names())
+    return sorted(
+        env_id(r, b, v)
+        for r in ROBOTS.names()
+        for v in ROBOTS.get(r).versions
+        for b in BACKENDS.names()
+    )
 
 
 @dataclass(frozen=True)
@@ -43,6 +53,7 @@ class EnvSnapshot:
     backend: Snapshot
     z0: float
     potential: float
+    observed_contacts: np.ndarray
     last_obs: np.ndarray
 
 
@@ -161,14 +172,26 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
 
-    def __init__(self, robot: str = "walker2d", backend: str = "mujoco") -> None:
-        spec = ROBOTS.get(robot)
+    def __init__(
+        self,
+        robot: str = "walker2d",
+        backend: str = "mujoco",
+        version: str = "v0",
+        **model_kwargs: Any,
+    ) -> None:
+        model = ROBOTS.get(robot).model(version, **model_kwargs)
         self.robot_name = robot
         self.backend_name = backend
-        self.robot = spec.description
-        self.backend = make_backend(backend, spec.description)
+        self.version = version
+        self.model_kwargs = dict(model_kwargs)
+        self.robot = description = model.description
+        self.backend = make_backend(backend, description, model.sim_settings)
+        sites = description.site_index(model.task.progress_sites)
         self.task = WalkTask(
-            spec.task, spec.description.joint_ranges(), spec.description.control_dt
+            model.task,
+            description.joint_ranges(),
+            description.control_dt,
+            progress_site_index=sites if len(sites) else None,
         )
         self.observation_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, (OBS_DIM,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
@@ -191,7 +214,17 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        state = self.backend.reset(self.task.sample_reset_pose(self.np_random))
+        options = dict(options or {})
+        joint_angles = options.pop("joint_angles", None)
+        if options:
+            raise ValueError(f"unknown reset option(s) {sorted(options)}; known: joint_angles")
+        if joint_angles is None:
+            start = self.task.sample_reset_pose(self.np_random)
+        else:
+            start = np.asarray(joint_angles, dtype=float)
+            if start.shape != (ACTION_DIM,) or not np.isfinite(start).all():
+                raise ValueError(f"joint_angles must be 6 finite angles (rad), got {joint_angles}")
+        state = self.backend.reset(start)
         self._state = state
         self._last_obs = self.task.reset(state)
         info = self._info(state, (0.0,) * len(DEFAULT_TERMS), unstable=False)
@@ -201,7 +234,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._state is None:
             raise RuntimeError("call reset() before step()")
         a = validate_action(action)
-        state = self.backend.step(a)
+        state = self.backend.step(self.task.action_signs(a))
         self._state = state
         obs, terms = self.task.step(state, a)
         reward = float(sum(terms))
@@ -227,6 +260,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
             backend=self.backend.snapshot(),
             z0=self.task.z0,
             potential=self.task.potential,
+            observed_contacts=self.task.observed_contacts.copy(),
             last_obs=self._last_obs.copy(),
         )
 
@@ -238,6 +272,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         self.backend.restore(snapshot.backend)
         self.task.z0 = snapshot.z0
         self.task.potential = snapshot.potential
+        self.task.observed_contacts = snapshot.observed_contacts.copy()
         self._last_obs = snapshot.last_obs.copy()
         self._state = self.backend.state()
 
@@ -257,15 +292,17 @@ def validate_action(action: Any) -> np.ndarray:
 
 
 def register_envs() -> None:
-    """Registers every robot × backend id with Gymnasium (idempotent)."""
+    """Registers every robot × backend × version id with Gymnasium (idempotent)."""
     for robot in ROBOTS.names():
-        for backend in BACKENDS.names():
-            eid = env_id(robot, backend)
-            if eid in gym.registry:
-                continue
-            gym.register(
-                id=eid,
-                entry_point="bipedbench.envs:BipedEnv",
-                kwargs={"robot": robot, "backend": backend},
-                max_episode_steps=ROBOTS.get(robot).task.max_episode_steps,
-            )
+        spec = ROBOTS.get(robot)
+        for version in spec.versions:
+            for backend in BACKENDS.names():
+                eid = env_id(robot, backend, version)
+                if eid in gym.registry:
+                    continue
+                gym.register(
+                    id=eid,
+                    entry_point="bipedbench.envs:BipedEnv",
+                    kwargs={"robot": robot, "backend": backend, "version": version},
+                    max_episode_steps=spec.model(version).task.max_episode_steps,
+                )

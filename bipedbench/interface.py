@@ -37,6 +37,8 @@ class BipedState:
         joint_torque: (6,) torques the actuators applied over the last physics step, N m.
         foot_contact: (2,) bool, (right, left) foot touches the floor.
         foot_other_contact: (2,) bool, (right, left) foot touches anything but the floor.
+        site_pos: (n, 3) world positions of the description's sites, in their order
+            (``(0, 3)`` for a robot without sites).
         diverged: the simulator itself flagged the step as unstable (e.g. MuJoCo's
             bad-acceleration warning, after which it resets its data silently).
     """
@@ -50,6 +52,7 @@ class BipedState:
     joint_torque: np.ndarray
     foot_contact: np.ndarray
     foot_other_contact: np.ndarray
+    site_pos: np.ndarray
     diverged: bool = False
 
 
@@ -102,10 +105,14 @@ class Backend(Protocol):
 
     The action given to :meth:`step` is already validated and clipped to [-1, 1] by
     core; the backend turns it into torques with the robot's actuators (torque or PD).
+    ``settings`` names the simulator settings preset it was built with
+    (``bipedbench.robots.registry.SIM_SETTINGS``: "bipedbench" or "roboschool").
     """
 
     name: ClassVar[str]
     robot: RobotDescription
+
+    settings: str
 
     def reset(self, joint_pos: np.ndarray) -> BipedState:
         """Puts the root at its reset pose, the sagittal joints at ``joint_pos`` (6,),

@@ -31,6 +31,15 @@ class WalkTaskConfig:
         reset_joint_pos: (6,) nominal joint angles at reset, canonical order, rad.
         target_distance: the walk target lies this far ahead along +x, m.
         max_episode_steps: episodes are truncated after this many control steps.
+        progress_sites: names of description sites whose mean x, y is the robot's position
+            for the progress potential and the angle to the target (Roboschool's mean over
+            the robot's "parts"); empty: the root frame's origin.
+        contacts_observed_late: ``obs[20:22]`` holds the previous step's foot contacts
+            (zeros at reset and after the first step), as Roboschool computes them after
+            the observation; ``info["foot_contacts"]`` is always the current step's.
+        joint_signs: (6,) per joint, ±1: the action's and the observed joint's sign
+            relative to the description's flexion-positive convention (−1 where a model's
+            stock convention is the opposite, e.g. Roboschool's knee).
     """
 
     reward: DefaultRewardParams
@@ -38,6 +47,15 @@ class WalkTaskConfig:
     reset_joint_pos: tuple[float, ...] = (0.0,) * 6
     target_distance: float = 1000.0
     max_episode_steps: int = 1000
+    progress_sites: tuple[str, ...] = ()
+    contacts_observed_late: bool = False
+    joint_signs: tuple[float, ...] = (1.0,) * 6
+
+    def __post_init__(self) -> None:
+        if len(self.joint_signs) != ACTION_DIM or any(
+            s not in (-1.0, 1.0) for s in self.joint_signs
+        ):
+            raise ValueError(f"joint_signs must be six values of ±1, got {self.joint_signs}")
 
 
 @dataclass
@@ -48,22 +66,38 @@ class WalkTask:
         config: the robot's task constants.
         joint_ranges: (6, 2) joint ranges (canonical order), for normalising angles.
         control_dt: control step, s (the progress term divides by it).
+        progress_site_index: rows of ``BipedState.site_pos`` named by
+            ``config.progress_sites`` (``RobotDescription.site_index``); ``None`` when the
+            config names none.
 
     Attributes:
         z0: torso height at reset (episode state).
         potential: the progress potential at the last step (episode state).
+        observed_contacts: (2,) the contacts ``obs[20:22]`` shows next (episode state of
+            ``contacts_observed_late``).
     """
 
     config: WalkTaskConfig
     joint_ranges: np.ndarray
     control_dt: float
+    progress_site_index: np.ndarray | None = None
     _mid: np.ndarray = field(init=False, repr=False)
     _half_range: np.ndarray = field(init=False, repr=False)
+    _signs: np.ndarray | None = field(init=False, repr=False)
     z0: float = field(init=False, default=0.0)
     potential: float = field(init=False, default=0.0)
+    observed_contacts: np.ndarray = field(init=False, default_factory=lambda: np.zeros(2))
 
     def __post_init__(self) -> None:
         self._mid, self._half_range = range_mid_half(self.joint_ranges)
+        if bool(self.config.progress_sites) != (self.progress_site_index is not None):
+            raise ValueError("progress_site_index must be given exactly when progress_sites is")
+        signs = np.asarray(self.config.joint_signs, dtype=float)
+        self._signs = None if (signs == 1.0).all() else signs
+
+    def action_signs(self, action: np.ndarray) -> np.ndarray:
+        """The action in the description's convention (``joint_signs`` applied)."""
+        return action if self._signs is None else action * self._signs
 
     def sample_reset_pose(self, rng: np.random.Generator) -> np.ndarray:
         """Initial joint angles (6,): the nominal pose plus uniform noise."""
@@ -74,6 +108,8 @@ class WalkTask:
         """Starts an episode from ``state``; returns the first observation."""
         self.z0 = float(state.torso_pos[2])
         self.potential = self._potential_of(state)
+        if self.config.contacts_observed_late:
+            self.observed_contacts = np.zeros(2)
         return self.observation(state)
 
     def normalised_joint_pos(self, state: BipedState) -> np.ndarray:
@@ -85,16 +121,25 @@ class WalkTask:
         return self._mid + action * self._half_range
 
     def observation(self, state: BipedState) -> np.ndarray:
-        """The 22-dim observation of SPEC §1, clipped to ±5, float32 (NaN stays NaN)."""
-        return self._observation(state, self.normalised_joint_pos(state), 0.1 * state.joint_vel)
+        """The 22-dim observation (the class docstring of ``BipedEnv``), clipped to ±5,
+        float32 (NaN stays NaN). Does not advance the episode state."""
+        joint_pos_norm, joint_speed = self._observed_joints(state)
+        return self._observation(state, joint_pos_norm, joint_speed)
+
+    def _observed_joints(self, state: BipedState) -> tuple[np.ndarray, np.ndarray]:
+        """Normalised angles and Roboschool's joint speed 0.1·q̇, with ``joint_signs``."""
+        joint_pos_norm = self.normalised_joint_pos(state)
+        joint_speed = 0.1 * state.joint_vel
+        if self._signs is not None:
+            return joint_pos_norm * self._signs, joint_speed * self._signs
+        return joint_pos_norm, joint_speed
 
     def step(self, state: BipedState, action: np.ndarray) -> tuple[np.ndarray, tuple[float, ...]]:
         """Observation and r^d terms for the step that led to ``state``.
 
         Advances the progress potential, so call it once per environment step.
         """
-        joint_pos_norm = self.normalised_joint_pos(state)
-        joint_speed = 0.1 * state.joint_vel  # Roboschool's observed joint speed
+        joint_pos_norm, joint_speed = self._observed_joints(state)
         potential = self._potential_of(state)
         progress = potential - self.potential
         self.potential = potential
@@ -108,12 +153,16 @@ class WalkTask:
             feet_other_contacts=int(state.foot_other_contact.sum()),
             params=self.config.reward,
         )
-        return self._observation(state, joint_pos_norm, joint_speed), terms
+        obs = self._observation(state, joint_pos_norm, joint_speed)
+        if self.config.contacts_observed_late:
+            self.observed_contacts = state.foot_contact.astype(float)
+        return obs, terms
 
     def _observation(
         self, state: BipedState, joint_pos_norm: np.ndarray, joint_speed: np.ndarray
     ) -> np.ndarray:
-        x, y, z = state.torso_pos
+        x, y = self._position_xy(state)
+        z = state.torso_pos[2]
         roll, pitch, yaw = state.torso_rpy
         target_angle = math.atan2(-y, self.config.target_distance - x) - yaw
         c, s = math.cos(yaw), math.sin(yaw)
@@ -132,7 +181,9 @@ class WalkTask:
         )
         obs[8:20:2] = joint_pos_norm
         obs[9:20:2] = joint_speed
-        obs[20:22] = state.foot_contact
+        obs[20:22] = (
+            self.observed_contacts if self.config.contacts_observed_late else state.foot_contact
+        )
         # minimum/maximum rather than np.clip: the same result, a third of the overhead.
         return np.minimum(np.maximum(obs, -OBS_CLIP, out=obs), OBS_CLIP, out=obs)
 
@@ -141,6 +192,14 @@ class WalkTask:
         """Roboschool's rule: the episode ends when the alive bonus is negative."""
         return terms[DEFAULT_TERMS.index("alive")] < 0
 
+    def _position_xy(self, state: BipedState) -> tuple[float, float]:
+        """Where the robot is for the progress potential and the target angle."""
+        if self.progress_site_index is None:
+            return state.torso_pos[0], state.torso_pos[1]
+        points = state.site_pos[self.progress_site_index]
+        return float(points[:, 0].mean()), float(points[:, 1].mean())
+
     def _potential_of(self, state: BipedState) -> float:
-        x, y = state.torso_pos[0], state.torso_pos[1]
+        """−(distance to the target) / dt: its change per step is the progress term."""
+        x, y = self._position_xy(state)
         return -math.hypot(self.config.target_distance - x, y) / self.control_dt

@@ -9,10 +9,13 @@ import pytest
 import torch
 
 import bipedbench
+from bipedbench.robots.registry import ROBOTS
 
 SHARED = Path(__file__).resolve().parents[2] / "shared"
 BACKEND_NAMES = ("mujoco", "pybullet")
-WALKER_IDS = [bipedbench.env_id("walker2d", b) for b in BACKEND_NAMES]
+WALKER_VERSIONS = tuple(sorted(ROBOTS.get("walker2d").versions))
+#: Every released Walker2d id (each version on each backend): the env tests cover them all.
+WALKER_IDS = [bipedbench.env_id("walker2d", b, v) for v in WALKER_VERSIONS for b in BACKEND_NAMES]
 
 
 @pytest.fixture

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 
 import bipedbench
 from bipedbench.rewards.default import DEFAULT_TERMS
-from tests.conftest import BACKEND_NAMES, WALKER_IDS
+from tests.conftest import BACKEND_NAMES, WALKER_IDS, WALKER_VERSIONS
 
 
 def rollout(env, actions, seed):
@@ -129,9 +129,12 @@ def test_info_and_spaces_are_the_same_on_every_backend(make_env, backend):
     assert info["joint_angles"].shape == (6,) and info["foot_contacts"].dtype == bool
 
 
-def test_same_seed_gives_the_same_first_observation_on_both_backends(make_env):
+@pytest.mark.parametrize("version", WALKER_VERSIONS)
+def test_same_seed_gives_the_same_first_observation_on_both_backends(make_env, version):
     # The reset pose comes from core, so the layouts line up entry by entry.
-    first = [make_env(eid).reset(seed=11)[0] for eid in WALKER_IDS]
+    first = [
+        make_env(bipedbench.env_id("walker2d", b, version)).reset(seed=11)[0] for b in BACKEND_NAMES
+    ]
     np.testing.assert_allclose(first[0], first[1], atol=1e-6)
 
 
@@ -194,14 +197,19 @@ def test_blown_up_pybullet_simulation_terminates_without_nan(make_env):
 
 @pytest.mark.parametrize("env_id", WALKER_IDS)
 def test_feet_contacts_follow_the_feet(make_env, env_id):
-    """The Walker2d starts with its feet 4 cm up, lands on both, and reports it."""
+    """The Walker2d starts with its feet 4 cm up, lands on both, and reports it: v0 in the
+    observation of the same step, v1 (Roboschool's order) in the next step's."""
     env = make_env(env_id)
+    late = env.unwrapped.task.config.contacts_observed_late
+    assert late == env_id.endswith("-v1")
     obs, info = env.reset(seed=0)
     assert not info["foot_contacts"].any() and (obs[20:22] == 0).all()
     landed = np.zeros(2, dtype=bool)
+    previous = np.zeros(2, dtype=bool)
     for _ in range(25):
         obs, _, term, _, info = env.step(np.zeros(6))
-        np.testing.assert_array_equal(obs[20:22], info["foot_contacts"])
+        np.testing.assert_array_equal(obs[20:22], previous if late else info["foot_contacts"])
+        previous = info["foot_contacts"]
         landed |= info["foot_contacts"]
         if term:
             break

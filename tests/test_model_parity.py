@@ -16,24 +16,40 @@ from bipedbench.robots.description import capsule_inertial
 from bipedbench.robots.registry import ROBOTS
 from tests.conftest import BACKEND_NAMES
 
-ROBOT_NAMES = ROBOTS.names()
+#: Every model an env id can build: (robot, version, env kwargs), named for the test ids.
+MODELS = {
+    f"{robot}-{version}" + "".join(f"-{v}" for v in kwargs.values()): (robot, version, kwargs)
+    for robot in ROBOTS.names()
+    for version in ROBOTS.get(robot).versions
+    for kwargs in (
+        [{"joint_ranges": "paper"}, {"joint_ranges": "roboschool"}]
+        if "joint_ranges" in ROBOTS.get(robot).kwargs(version)
+        else [{}]
+    )
+}
+
+
+def model(name: str):
+    robot, version, kwargs = MODELS[name]
+    return ROBOTS.get(robot).model(version, **kwargs)
 
 
 @pytest.fixture(scope="module")
 def figures():
     out = {}
-    for robot in ROBOT_NAMES:
+    for name in MODELS:
+        m = model(name)
         for backend in BACKEND_NAMES:
-            sim = make_backend(backend, ROBOTS.get(robot).description)
-            out[robot, backend] = sim.model_figures()
+            sim = make_backend(backend, m.description, m.sim_settings)
+            out[name, backend] = sim.model_figures()
             sim.close()
     return out
 
 
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
-def test_backends_agree_on_model_figures(figures, robot):
-    mj, pb = figures[robot, "mujoco"], figures[robot, "pybullet"]
-    desc = ROBOTS.get(robot).description
+@pytest.mark.parametrize("name", MODELS)
+def test_backends_agree_on_model_figures(figures, name):
+    mj, pb = figures[name, "mujoco"], figures[name, "pybullet"]
+    desc = model(name).description
     assert mj.total_mass == pytest.approx(desc.total_mass(), rel=1e-9)
     assert pb.total_mass == pytest.approx(desc.total_mass(), rel=1e-9)
     assert mj.bodies.keys() == pb.bodies.keys() == {b.name for b in desc.bodies}
@@ -55,7 +71,7 @@ def test_backends_agree_on_model_figures(figures, robot):
 
 def test_walker2d_figures_are_roboschool_s(figures):
     """Link lengths, ranges and masses of Roboschool's walker (density 1000 capsules)."""
-    fig = figures["walker2d", "mujoco"]
+    fig = figures["walker2d-v0", "mujoco"]
     anchors = fig.joint_anchors
     for side in ("right", "left"):
         assert anchors[f"{side}_hip"][2] == pytest.approx(1.05)
@@ -88,12 +104,13 @@ def test_capsule_inertia_matches_mujoco_s_own_computation():
 
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
-@pytest.mark.parametrize("robot", ROBOT_NAMES)
-def test_positive_angles_are_flexion(backend, robot):
+@pytest.mark.parametrize("name", MODELS)
+def test_positive_angles_are_flexion(backend, name):
     """Positive hip/knee angles swing the distal segment forward/backward as in humans,
     positive ankle angles lift the toes: checked on link poses from the simulator."""
-    desc = ROBOTS.get(robot).description
-    sim = make_backend(backend, desc)
+    m = model(name)
+    desc = m.description
+    sim = make_backend(backend, desc, m.sim_settings)
     # Right hip +0.5 rad (flexion), right knee +0.5 (flexion), right ankle +0.3 (dorsi).
     sim.reset(np.array([0.5, 0.0, 0.0, 0.0, 0.0, 0.0]))
     poses = sim.link_poses()

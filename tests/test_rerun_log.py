@@ -73,7 +73,7 @@ def logged(request, tmp_path_factory):
 
 def test_entity_tree_has_every_link_joint_and_reward_term(logged):
     robot, _, _, rec = logged
-    desc = ROBOTS.get(robot).description
+    desc = ROBOTS.get(robot).model().description
     expected = {"world", "world/floor", "events", "return", "reward/total"}
     for body in desc.bodies:
         expected.add(f"world/robot/{body.name}")
@@ -108,7 +108,7 @@ def test_one_row_per_step_on_both_timelines(logged):
     assert len(rec["obs/21"]["step"]) == n + 1
     # sim_time is a duration timeline (ns); one control step apart.
     t = np.array(rec[body]["sim_time"]) / 1e9
-    dt = ROBOTS.get(logged[0]).description.control_dt
+    dt = ROBOTS.get(logged[0]).model().description.control_dt
     np.testing.assert_allclose(np.diff(t), dt, atol=1e-8)
     ret = np.array(rec["return"]["Scalars:scalars"])[:, 0]
     np.testing.assert_allclose(ret, np.cumsum(episode.reward))

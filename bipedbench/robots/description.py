@@ -10,8 +10,8 @@ units and in one convention:
   explicit inertial (mass, centre of mass, inertia tensor about the centre of mass in
   the body frame); no simulator derives inertia from geometry;
 - the root body is connected to the world by three *planar* joints (slide x, slide z,
-  hinge y about the root frame's origin) — the Walker2d's planar constraint and the
-  Atlas' boom are the same thing;
+  hinge y about ``planar_anchor``, the root frame's origin unless a robot says otherwise)
+  — the Walker2d's planar constraint and the Atlas' boom are the same thing;
 - the six sagittal joints use the paper's sign convention: positive angles are hip and
   knee flexion and ankle dorsiflexion. Joint axes are chosen so that this holds, so no
   backend ever flips a sign;
@@ -75,6 +75,21 @@ class Cylinder:
 
 
 Geom = Capsule | Box | Sphere | Cylinder
+
+
+@dataclass(frozen=True)
+class Site:
+    """A named point whose world position every backend reports (``BipedState.site_pos``).
+
+    Attributes:
+        name: unique site name.
+        body: the body it is fixed to, or ``None`` for a point fixed in the world.
+        pos: position in that body's frame (or in the world), m.
+    """
+
+    name: str
+    body: str | None
+    pos: Vec3 = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -186,6 +201,10 @@ class RobotDescription:
             collides with the bodies of :meth:`collision_excluded`: its ancestors and
             whatever is rigidly attached to them).
         planar_joint_names: names for the root's (slide x, slide z, hinge y) joints.
+        planar_anchor: where the hinge y of the planar joints sits, in the root frame
+            (Roboschool's walker pivots about a point on the floor, not about its torso).
+        gravity: magnitude of gravity along −z, m/s².
+        sites: named points whose world positions the backends report.
         source: where the figures come from.
     """
 
@@ -199,6 +218,9 @@ class RobotDescription:
     friction: float
     self_collision: bool = False
     planar_joint_names: tuple[str, str, str] = ("root_x", "root_z", "root_pitch")
+    planar_anchor: Vec3 = (0.0, 0.0, 0.0)
+    gravity: float = 9.81
+    sites: tuple[Site, ...] = ()
     source: str = ""
     _by_name: dict[str, Body] = field(init=False, repr=False, compare=False)
 
@@ -220,6 +242,12 @@ class RobotDescription:
             raise ValueError(f"{self.name}: one actuator per sagittal joint, in order")
         for foot in self.feet:
             self.body(foot)
+        site_names = [s.name for s in self.sites]
+        if len(set(site_names)) != len(site_names):
+            raise ValueError(f"{self.name}: duplicate site names in {site_names}")
+        for site in self.sites:
+            if site.body is not None:
+                self.body(site.body)
 
     @property
     def root(self) -> Body:
@@ -283,6 +311,14 @@ class RobotDescription:
     def total_mass(self) -> float:
         return float(sum(b.inertial.mass for b in self.bodies))
 
+    def site_index(self, names: tuple[str, ...]) -> np.ndarray:
+        """Indices of the sites ``names`` in :attr:`sites` (rows of ``BipedState.site_pos``)."""
+        order = {s.name: i for i, s in enumerate(self.sites)}
+        missing = [n for n in names if n not in order]
+        if missing:
+            raise ValueError(f"{self.name}: no site(s) {missing}; sites: {sorted(order)}")
+        return np.array([order[n] for n in names], dtype=np.intp)
+
 
 def range_mid_half(ranges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(mid, half-width) of (n, 2) ranges."""
@@ -292,11 +328,22 @@ def range_mid_half(ranges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 # --- inertia of primitives (solid, uniform density) --------------------------------
 
 
-def capsule_inertial(radius: float, start: Vec3, end: Vec3, density: float = 1000.0) -> Inertial:
+def capsule_inertial(
+    radius: float,
+    start: Vec3,
+    end: Vec3,
+    density: float = 1000.0,
+    *,
+    box_margin: float | None = None,
+) -> Inertial:
     """Exact mass properties of a solid capsule (cylinder + two hemispheres).
 
     Used to turn density-based models (Roboschool's ``inertiafromgeom``) into explicit
     inertials, so both simulators get identical numbers.
+
+    With ``box_margin``, the mass and centre of mass stay exact but the inertia is that of
+    the capsule's bounding box grown by ``box_margin`` on every side, m/12 · (b² + c²):
+    what PyBullet's MJCF importer gives a capsule (0.04 m; measured on Roboschool's walker).
     """
     p0, p1 = np.asarray(start, float), np.asarray(end, float)
     length = float(np.linalg.norm(p1 - p0))
@@ -310,6 +357,10 @@ def capsule_inertial(radius: float, start: Vec3, end: Vec3, density: float = 100
     d = length / 2 + 3 * r / 8
     i_hemi_own = m_hemi * (2 * r**2 / 5 - (3 * r / 8) ** 2)
     i_trans = m_cyl * (r**2 / 4 + length**2 / 12) + 2 * (i_hemi_own + m_hemi * d**2)
+    if box_margin is not None:
+        across, along = 2 * r + 2 * box_margin, length + 2 * r + 2 * box_margin
+        i_trans = mass / 12 * (across**2 + along**2)
+        i_axial = mass / 12 * (2 * across**2)
     local = np.diag([i_trans, i_trans, i_axial])
     axis = (p1 - p0) / length if length > 0 else np.array([0.0, 0.0, 1.0])
     rot = _rotation_from_z(axis)
@@ -494,6 +545,21 @@ def fuse_locked_bodies(robot: RobotDescription) -> FusedRobot:
         friction=robot.friction,
         self_collision=robot.self_collision,
         planar_joint_names=robot.planar_joint_names,
+        planar_anchor=robot.planar_anchor,
+        gravity=robot.gravity,
+        sites=tuple(
+            site
+            if site.body is None
+            else Site(
+                site.name,
+                group[site.body],
+                _vec(
+                    offset[site.body][0]
+                    + quat_to_matrix(offset[site.body][1]) @ np.asarray(site.pos)
+                ),
+            )
+            for site in robot.sites
+        ),
         source=robot.source,
     )
     return FusedRobot(

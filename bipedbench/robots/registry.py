@@ -1,27 +1,64 @@
-"""The robot registry: name → description + task constants."""
+"""The robot registry: name → the versions of that robot's task.
+
+An env id ``bipedbench/<Robot>-<backend>-<version>`` names one :class:`RobotModel`: a
+description, the task constants and the backends' simulator settings. A version never
+changes once released (a change gets a new version), so ``RobotSpec.versions`` only grows.
+Env kwargs (e.g. ``joint_ranges`` of Walker2d v1) are the version builder's arguments.
+"""
 
 from __future__ import annotations
 
+import inspect
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from bipedbench.registry import Registry
-from bipedbench.robots.description import RobotDescription
-from bipedbench.task import WalkTaskConfig
+from bipedbench.robots.model import RobotModel
 
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """A robot: its description and the constants of its walking task.
+    """A robot and every released version of its task.
 
     Attributes:
-        description: bodies, joints, actuators, feet.
-        task: alive threshold, reset pose and noise, reward constants.
-        env_name: the name used in env ids (``Walker2d`` → ``bipedbench/Walker2d-mujoco-v0``).
+        env_name: the name used in env ids (``Walker2d`` → ``bipedbench/Walker2d-mujoco-v1``).
+        versions: version (``"v0"``, ``"v1"``…) → builder taking the version's env kwargs.
     """
 
-    description: RobotDescription
-    task: WalkTaskConfig
     env_name: str
+    versions: Mapping[str, Callable[..., RobotModel]]
+
+    @property
+    def latest(self) -> str:
+        """The newest version, which new runs use unless told otherwise."""
+        return max(self.versions, key=lambda v: int(v.lstrip("v")))
+
+    def model(self, version: str | None = None, **kwargs: Any) -> RobotModel:
+        """Version ``version`` (default: the latest) built with env kwargs ``kwargs``.
+
+        Unknown versions and kwargs raise ``ValueError`` naming what exists.
+        """
+        version = version or self.latest
+        try:
+            build = self.versions[version]
+        except KeyError:
+            known = ", ".join(sorted(self.versions))
+            raise ValueError(
+                f"{self.env_name} has no version {version!r}; known: {known}"
+            ) from None
+        accepted = self.kwargs(version)
+        unknown = sorted(set(kwargs) - set(accepted))
+        if unknown:
+            raise ValueError(
+                f"{self.env_name}-{version} takes no env kwarg(s) {unknown}; "
+                f"accepted: {', '.join(accepted) or 'none'}"
+            )
+        return build(**kwargs)
+
+    def kwargs(self, version: str) -> tuple[str, ...]:
+        """Names of the env kwargs that ``version`` accepts."""
+        return tuple(inspect.signature(self.versions[version]).parameters)
 
 
 ROBOTS: Registry[RobotSpec] = Registry("robot")
@@ -29,10 +66,10 @@ ROBOTS: Registry[RobotSpec] = Registry("robot")
 
 def _register_builtin() -> None:
     from bipedbench.robots.atlas import ATLAS, ATLAS_TASK
-    from bipedbench.robots.walker2d import WALKER2D, WALKER2D_TASK
+    from bipedbench.robots.walker2d import walker2d_v0, walker2d_v1
 
-    ROBOTS.register("walker2d", RobotSpec(WALKER2D, WALKER2D_TASK, "Walker2d"))
-    ROBOTS.register("atlas", RobotSpec(ATLAS, ATLAS_TASK, "Atlas"))
+    ROBOTS.register("walker2d", RobotSpec("Walker2d", {"v0": walker2d_v0, "v1": walker2d_v1}))
+    ROBOTS.register("atlas", RobotSpec("Atlas", {"v0": lambda: RobotModel(ATLAS, ATLAS_TASK)}))
 
 
 _register_builtin()

@@ -95,6 +95,11 @@ class EnvConfig:
     """Robot (walker2d or atlas); ignored when ``env`` is set."""
     env: str | None = None
     """A Gymnasium environment id with Box spaces, instead of backend and robot."""
+    version: str | None = None
+    """Env version of the robot (v0, v1, …); ``None``: the robot's latest, resolved when the
+    run starts (config.json records the resolved version). Ignored when ``env`` is set."""
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    """Keyword arguments for ``gymnasium.make``, e.g. ``{"joint_ranges": "roboschool"}``."""
 
     def tag(self) -> str:
         """A short name for run directories."""
@@ -142,9 +147,13 @@ class RunConfig:
         if not isinstance(data, dict):
             raise ConfigError(f"run config must be a JSON object, got {type(data).__name__}")
         data = dict(data)
+        env_data = data.pop("env", {})
+        if isinstance(env_data, dict) and not env_data.get("env") and "version" not in env_data:
+            # Written before env versions existed: every such run trained on v0.
+            env_data = {**env_data, "version": "v0"}
         try:
             train = from_dict(TrainConfig, data.pop("train", {}), "train")
-            env = from_dict(EnvConfig, data.pop("env", {}), "env")
+            env = from_dict(EnvConfig, env_data, "env")
         except TypeError as exc:
             raise ConfigError(str(exc)) from None
         agent_config = data.get("agent_config", {})

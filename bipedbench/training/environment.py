@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 
@@ -21,16 +23,29 @@ def gym_id(env: EnvConfig) -> str:
             "the bipedbench robot environments (bipedbench.envs) are not in this install; "
             "pass --env ID to train on a Gymnasium environment instead"
         ) from None
-    return env_id(env.robot or "", env.backend or "")  # ValueError for unknown names
+    return env_id(env.robot or "", env.backend or "", env.version)  # ValueError if unknown
+
+
+def resolve_version(env: EnvConfig) -> EnvConfig:
+    """``env`` with its robot's latest version filled in where none is given."""
+    if env.env or env.version is not None:
+        return env
+    from bipedbench.robots.registry import ROBOTS
+
+    return dataclasses.replace(env, version=ROBOTS.get(env.robot or "").latest)
 
 
 def make_env(env: EnvConfig) -> gym.Env:
     """Creates the environment and checks it has 1-D bounded Box spaces."""
     name = gym_id(env)
     try:
-        made = gym.make(name)
+        made = gym.make(name, **env.env_kwargs)
     except gym.error.Error as exc:
         raise ValueError(f"cannot create environment {name!r}: {exc}") from None
+    except TypeError as exc:  # a kwarg the env does not take
+        raise ValueError(
+            f"cannot create environment {name!r} with {env.env_kwargs}: {exc}"
+        ) from None
     obs_space, act_space = made.observation_space, made.action_space
     if not (isinstance(obs_space, gym.spaces.Box) and len(obs_space.shape) == 1):
         made.close()

@@ -49,6 +49,7 @@ from bipedbench.training.environment import (
     episode_seed,
     gym_id,
     make_env,
+    resolve_version,
 )
 from bipedbench.training.evaluation import evaluate
 from bipedbench.training.rewards import make_reward_shaper
@@ -174,7 +175,10 @@ class Trainer:
             agent_cls.config_class, config.agent_config, f"agent {config.agent}"
         )
         train = config.train.resolved(None if config.env.env else config.env.robot)
-        env = EnvConfig(None, None, config.env.env) if config.env.env else config.env
+        if config.env.env:
+            env = EnvConfig(None, None, config.env.env, env_kwargs=config.env.env_kwargs)
+        else:
+            env = resolve_version(config.env)
         self.config = RunConfig(
             agent=config.agent,
             agent_config=to_jsonable(self.agent_config),

@@ -1,0 +1,303 @@
+"""Live parity of ``bipedbench/Walker2d-pybullet-v1`` with Roboschool's walker.
+
+Runs pybullet_envs' ``Walker2DBulletEnv-v0`` and ``bipedbench/Walker2d-pybullet-v1`` with
+``joint_ranges="roboschool"`` side by side in one process: paired episodes (bipedbench
+starts from the joint angles Roboschool's seeded reset drew, and both get the same
+actions) for open-loop policies, then independent episodes of the random and zero
+policies on each env's own seeds. Installs nothing; it needs pybullet_envs (shipped with
+pybullet) and gym 0.23.1 with pkg_resources::
+
+    pip install "setuptools<81"          # pybullet_envs imports pkg_resources
+    pip install --no-deps gym==0.23.1    # the gym pybullet_envs registers with
+
+    python benchmarks/roboschool_parity.py --write
+
+Target (issue 13): |paired return difference| ≤ 0.1 per policy; the independent mean
+random and zero returns within one standard error of each other.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import io
+import math
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import gymnasium
+import numpy as np
+
+from bipedbench.rewards.default import DEFAULT_TERMS
+from bipedbench.robots.walker2d import STOCK_SIGNS
+
+ROBOSCHOOL_ID = "Walker2DBulletEnv-v0"
+BIPEDBENCH_ID = "bipedbench/Walker2d-pybullet-v1"
+MAX_STEPS = 1000
+DT = 0.0165
+#: Roboschool's joint signs in bipedbench's flexion-positive convention (rh … la).
+SIGNS = np.array([STOCK_SIGNS[k] for _ in range(2) for k in ("hip", "knee", "ankle")])
+
+Policy = Callable[[int, np.random.Generator], np.ndarray]
+
+
+def _sine(t: int, _rng: np.random.Generator) -> np.ndarray:
+    """Legs in anti-phase at 1 Hz, amplitude 0.6; knees and ankles a quarter period later."""
+    phase = 2 * math.pi * t * DT
+    offsets = np.array([0.0, 0.5, 1.0, math.pi, math.pi + 0.5, math.pi + 1.0])
+    return 0.6 * np.sin(phase + offsets)
+
+
+POLICIES: dict[str, Policy] = {
+    "random": lambda _t, rng: rng.uniform(-1.0, 1.0, 6),
+    "zero": lambda _t, _rng: np.zeros(6),
+    "const +0.3": lambda _t, _rng: np.full(6, 0.3),
+    "const -0.3": lambda _t, _rng: np.full(6, -0.3),
+    "const +1": lambda _t, _rng: np.ones(6),
+    "const -1": lambda _t, _rng: -np.ones(6),
+    "sine": _sine,
+}
+
+
+def roboschool_available() -> str | None:
+    """``None`` when pybullet_envs' walker can be made here, else why not."""
+    try:
+        make_roboschool().close()
+    except Exception as exc:  # any import or registration failure means "not here"
+        return f"{type(exc).__name__}: {exc}"
+    return None
+
+
+def make_roboschool():
+    """pybullet_envs' ``Walker2DBulletEnv-v0``, unwrapped (no TimeLimit: we count steps).
+
+    Reset once before use: the first reset after loading reads the link poses from before
+    the joints were reset, so its first progress term is off (by up to ≈ 0.13).
+    """
+    with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("ignore")
+        import gym
+        import pybullet_envs  # noqa: F401  (registers the Bullet envs with gym)
+
+        env = gym.make(ROBOSCHOOL_ID).unwrapped
+        env.reset()
+        return env
+
+
+def make_bipedbench() -> gymnasium.Env:
+    return gymnasium.make(BIPEDBENCH_ID, joint_ranges="roboschool").unwrapped
+
+
+@dataclass
+class Episode:
+    """One episode: its length, per-term returns and mean |joint speed| (rad/s)."""
+
+    length: int = 0
+    terms: np.ndarray = field(default_factory=lambda: np.zeros(len(DEFAULT_TERMS)))
+    abs_speed_sum: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    max_obs_diff: float = 0.0
+
+    @property
+    def total(self) -> float:
+        return float(self.terms.sum())
+
+    @property
+    def joint_speed(self) -> np.ndarray:
+        """Mean |q̇| over the episode, hip / knee / ankle (both legs pooled)."""
+        per_joint = self.abs_speed_sum / max(self.length, 1)
+        return (per_joint[:3] + per_joint[3:]) / 2
+
+
+def _roboschool_reset(rs, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    with contextlib.redirect_stdout(io.StringIO()):
+        rs.seed(seed)
+        obs = rs.reset()
+    start = np.array([j.get_position() for j in rs.robot.ordered_joints])
+    return obs, start * SIGNS  # into bipedbench's convention
+
+
+def paired_episode(rs, env: gymnasium.Env, policy: Policy, seed: int) -> tuple[Episode, Episode]:
+    """Roboschool and bipedbench from the same start angles under the same actions."""
+    rs_obs, start = _roboschool_reset(rs, seed)
+    obs, _ = env.reset(seed=seed, options={"joint_angles": start})
+    rng = np.random.default_rng(seed)
+    ours, theirs = Episode(), Episode()
+    ours.max_obs_diff = theirs.max_obs_diff = float(np.abs(obs - rs_obs).max())
+    done_rs = done_bb = False
+    for t in range(MAX_STEPS):
+        a = policy(t, rng)
+        if not done_rs:
+            rs_obs, _, done_rs, _ = rs.step(a)
+            theirs.terms += rs.rewards
+            theirs.abs_speed_sum += np.abs(rs_obs[9:20:2]) / 0.1
+            theirs.length += 1
+        if not done_bb:
+            obs, _, term, _, info = env.step(a)
+            done_bb = term
+            ours.terms += [info[f"reward_{k}"] for k in DEFAULT_TERMS]
+            ours.abs_speed_sum += np.abs(obs[9:20:2]) / 0.1
+            ours.length += 1
+        if not (done_rs or done_bb):
+            ours.max_obs_diff = max(ours.max_obs_diff, float(np.abs(obs - rs_obs).max()))
+        if done_rs and done_bb:
+            break
+    return ours, theirs
+
+
+def own_episode(env, policy: Policy, seed: int, roboschool: bool) -> Episode:
+    """An episode on the env's own seeded reset (independent seeds, not paired)."""
+    rng = np.random.default_rng(seed + 10**6)
+    if roboschool:
+        _roboschool_reset(env, seed)
+    else:
+        env.reset(seed=seed)
+    ep = Episode()
+    for t in range(MAX_STEPS):
+        a = policy(t, rng)
+        if roboschool:
+            obs, _, done, _ = env.step(a)
+            ep.terms += env.rewards
+        else:
+            obs, _, done, _, info = env.step(a)
+            ep.terms += [info[f"reward_{k}"] for k in DEFAULT_TERMS]
+        ep.abs_speed_sum += np.abs(obs[9:20:2]) / 0.1
+        ep.length += 1
+        if done:
+            break
+    return ep
+
+
+@dataclass
+class PairedRow:
+    policy: str
+    episodes: int
+    max_return_diff: float
+    mean_return_diff: float
+    max_length_diff: int
+    max_obs_diff: float
+    roboschool: list[Episode]
+    bipedbench: list[Episode]
+
+
+def paired_rows(episodes: dict[str, int], seed: int = 0) -> list[PairedRow]:
+    """Paired episodes for every policy in ``episodes`` (policy name → count)."""
+    rs, env = make_roboschool(), make_bipedbench()
+    rows = []
+    try:
+        for name, n in episodes.items():
+            pairs = [paired_episode(rs, env, POLICIES[name], seed + i) for i in range(n)]
+            diffs = np.array([abs(a.total - b.total) for a, b in pairs])
+            rows.append(
+                PairedRow(
+                    policy=name,
+                    episodes=n,
+                    max_return_diff=float(diffs.max()),
+                    mean_return_diff=float(diffs.mean()),
+                    max_length_diff=max(abs(a.length - b.length) for a, b in pairs),
+                    max_obs_diff=max(a.max_obs_diff for a, _ in pairs),
+                    bipedbench=[a for a, _ in pairs],
+                    roboschool=[b for _, b in pairs],
+                )
+            )
+    finally:
+        rs.close()
+        env.close()
+    return rows
+
+
+def _mean_se(values: list[float]) -> tuple[float, float]:
+    x = np.asarray(values)
+    return float(x.mean()), float(x.std(ddof=1) / math.sqrt(len(x)))
+
+
+def independent(policy: str, n: int) -> tuple[list[Episode], list[Episode]]:
+    """``n`` episodes of ``policy`` on each env's own seeds 0…n−1 (Roboschool, bipedbench)."""
+    rs, env = make_roboschool(), make_bipedbench()
+    try:
+        theirs = [own_episode(rs, POLICIES[policy], s, roboschool=True) for s in range(n)]
+        ours = [own_episode(env, POLICIES[policy], s, roboschool=False) for s in range(n)]
+    finally:
+        rs.close()
+        env.close()
+    return theirs, ours
+
+
+def _fmt_terms(eps: list[Episode]) -> str:
+    mean = np.mean([e.terms for e in eps], axis=0)
+    return " / ".join(f"{v:.2f}" for v in mean[:4])
+
+
+def report(rows: list[PairedRow], indep: dict[str, tuple[list[Episode], list[Episode]]]) -> str:
+    """The RESULTS.md section."""
+    lines = [
+        "| policy | paired episodes | max \\|Δ return\\| | mean \\|Δ return\\| | max Δ length "
+        "| max \\|Δ obs\\| | Roboschool: length, return (alive / progress / electricity / limits) "
+        "| bipedbench v1: length, return (terms) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        rs_len = np.mean([e.length for e in r.roboschool])
+        bb_len = np.mean([e.length for e in r.bipedbench])
+        rs_ret = np.mean([e.total for e in r.roboschool])
+        bb_ret = np.mean([e.total for e in r.bipedbench])
+        lines.append(
+            f"| {r.policy} | {r.episodes} | {r.max_return_diff:.4f} | {r.mean_return_diff:.4f} "
+            f"| {r.max_length_diff} | {r.max_obs_diff:.2g} "
+            f"| {rs_len:.1f}, {rs_ret:.2f} ({_fmt_terms(r.roboschool)}) "
+            f"| {bb_len:.1f}, {bb_ret:.2f} ({_fmt_terms(r.bipedbench)}) |"
+        )
+    lines += [
+        "",
+        "Independent seeds (each env's own seeded resets 0…n−1; mean ± standard error):",
+        "",
+        "| policy | episodes per env | Roboschool return | bipedbench v1 return "
+        "| difference / its SE | mean \\|q̇\\| hip / knee / ankle (rad/s), Roboschool vs v1 |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, (theirs, ours) in indep.items():
+        m_rs, se_rs = _mean_se([e.total for e in theirs])
+        m_bb, se_bb = _mean_se([e.total for e in ours])
+        z = (m_bb - m_rs) / math.hypot(se_rs, se_bb)
+        speed_rs = np.mean([e.joint_speed for e in theirs], axis=0)
+        speed_bb = np.mean([e.joint_speed for e in ours], axis=0)
+        speeds = (
+            " / ".join(f"{v:.1f}" for v in speed_rs)
+            + " vs "
+            + " / ".join(f"{v:.1f}" for v in speed_bb)
+        )
+        lines.append(
+            f"| {name} | {len(theirs)} | {m_rs:.2f} ± {se_rs:.2f} | {m_bb:.2f} ± {se_bb:.2f} "
+            f"| {z:+.2f} | {speeds} |"
+        )
+    return "\n".join(lines)
+
+
+START = "<!-- roboschool_parity:start -->"
+END = "<!-- roboschool_parity:end -->"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--paired", type=int, default=20, help="Paired episodes per policy.")
+    parser.add_argument(
+        "--independent", type=int, default=400, help="Independent episodes per env and policy."
+    )
+    parser.add_argument("--write", action="store_true", help="Update benchmarks/RESULTS.md.")
+    args = parser.parse_args()
+    reason = roboschool_available()
+    if reason is not None:
+        raise SystemExit(
+            f"pybullet_envs' {ROBOSCHOOL_ID} is not available here ({reason}); "
+            "see the install lines at the top of this file"
+        )
+    rows = paired_rows(dict.fromkeys(POLICIES, args.paired))
+    indep = {p: independent(p, args.independent) for p in ("random", "zero")}
+    table = report(rows, indep)
+    print(table)
+    if args.write:
+        from benchmarks_results import update_results_first  # noqa: F401  (see below)
+
+
+if __name__ == "__main__":
+    main()
