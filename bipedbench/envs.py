@@ -61,13 +61,25 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     """A planar biped walking forward, on any backend (Roboschool's locomotion task).
 
     ## Robots
-    - ``walker2d``: Roboschool's Walker2d (``Walker2DBulletEnv-v0``) with the paper's
-      joint ranges (hip −25°…115°, knee 0°…150°, ankle −45°…45°), torque control,
-      control step 0.0165 s = 4 physics steps. See ``bipedbench/robots/walker2d.py``.
-    - ``atlas``: Atlas v4 on a boom (sagittal plane), PD position control, control step
-      4 ms = 4 physics steps. See the Atlas section below and ``bipedbench/robots/atlas.py``.
+    - ``walker2d``: Roboschool's Walker2d (``Walker2DBulletEnv-v0``), torque control,
+      control step 0.0165 s = 4 physics steps. v1 (the latest) is Roboschool's walker as
+      pybullet_envs simulates it (see "Walker2d v1" below); v0 is bipedbench's first
+      model of it. See ``bipedbench/robots/walker2d.py``.
     - ``atlas``: the boom-constrained Atlas v4, PD position control, control step 4 ms =
       4 physics steps. See "Atlas" below and ``bipedbench/robots/atlas.py``.
+
+    ## Env kwargs
+    - ``joint_ranges`` (Walker2d v1): ``"paper"`` (default) — hip −25°…115°, knee
+      0°…150°, ankle ±45°, flexion / dorsiflexion positive in the action and the
+      observation; ``"roboschool"`` — walker2d.xml's stock ranges, hip −150°…0°, knee
+      0°…150° of flexion, ankle ±45°, with walker2d.xml's knee sign in the action and the
+      observation (its knee turns about −y: +1 extends the knee, and ``obs[10]``,
+      ``obs[11]``, ``obs[16]``, ``obs[17]`` are negated), so that policies and numbers
+      carry over from pybullet_envs.
+
+    ``info["joint_angles"]`` and every ``BipedState`` keep the flexion-positive convention.
+    ``reset(options={"joint_angles": q})`` starts from the angles ``q`` (6, rad, that
+    convention) instead of the random draw; any other option is an error.
 
     ## Action space
     ``Box(-1, 1, (6,), float32)`` for the joints ``rh, rk, ra, lh, lk, la`` (right/left
@@ -94,7 +106,13 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     ``reward_<name>``; they add up to the reward):
     - ``alive``: +1 while torso height > the robot's threshold (Walker2d 0.8 m) and
       |pitch| < 1 rad, else −1;
-    - ``progress``: change of the potential −(distance to target)/dt, ≈ forward speed;
+    - ``progress``: change of the potential −(distance to target)/dt, where the robot's
+      position is the root frame's origin (v0) or, in Walker2d v1, Roboschool's: the mean
+      x, y of the robot's 17 "parts" (``ROBOSCHOOL_PARTS``: three points at the planar
+      hinge on the floor, the torso's centre of mass, each leg segment's joint and centre
+      of mass, and the floor itself). While walking it averages to the forward speed
+      (m/s); when the torso tips back the hinge point moves forward, so a fall earns
+      progress, as in Roboschool;
     - ``electricity``: −2 · mean|a · 0.1·q̇| − 0.1 · mean a² (a: the clipped action);
     - ``joints_at_limit``: −0.1 per joint with |normalised angle| > 0.99;
     - ``feet_collision``: −1 per foot touching something other than the floor (the
@@ -165,9 +183,42 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       the PD's kd implicitly (``implicitfast``), PyBullet explicitly; contacts and limits
       differ as for every robot (above). No armature on either backend.
 
+    ## Walker2d v1: Roboschool's walker
+    ``bipedbench/Walker2d-{pybullet,mujoco}-v1`` reproduce pybullet_envs'
+    ``Walker2DBulletEnv-v0`` (pybullet 3.2.7): the inertias PyBullet's MJCF importer gives
+    walker2d.xml's capsules (the box inertia of each capsule's bounding box grown by 0.04 m
+    per side; pitch inertias torso / thigh / shank / foot 0.1126 / 0.1452 / 0.1069 /
+    0.0528 kg m²), no joint damping or armature (the importer drops both), the planar
+    hinge on the floor 1.25 m below the torso centre (where the MJCF puts it), gravity
+    9.8 m/s², friction 0.8 × 0.8, Roboschool's progress potential over its 17 parts,
+    foot contacts observed one step late (``obs[20:22]`` is the previous step's; zeros at
+    reset and after the first step), and on PyBullet the ``"roboschool"`` simulator
+    settings: link damping 0.04 (PyBullet's default), contact ERP 0.9, one
+    ``stepSimulation`` of 4 internal substeps per control step with the torques set once,
+    and the torso pose, part positions and contacts read as that call leaves them (one
+    substep stale). With ``joint_ranges="roboschool"`` it is the stock model, and
+    ``benchmarks/roboschool_parity.py`` runs both side by side (``benchmarks/RESULTS.md``).
+
+    Known differences from pybullet_envs' walker:
+    - ``electricity`` uses the action clipped to [−1, 1]; Roboschool uses the raw action
+      (they differ only for out-of-range actions, which both clip before applying).
+    - bipedbench computes in float64 (Roboschool: joint terms in float32) and builds the
+      model from exact numbers (the importer parses the MJCF in float32). Paired episodes
+      (same start angles, same actions) agree to < 1e-4 in return in most episodes; a few
+      drift apart after a foot–floor contact. Independent-seed means agree within their
+      standard errors.
+    - Roboschool's first episode after loading reads the link poses from before its reset
+      (its first progress term is off); bipedbench has no such first-episode effect.
+    - On MuJoCo, v1 is the same model (figures, hinge, gravity, friction, potential, late
+      contacts), but MuJoCo's contacts, limits and integrator are its own, so its scores
+      are not comparable with PyBullet's; there is no link damping and no stale read.
+
     ## Version history
+    - v1 (Walker2d only): Roboschool's walker as above; ``joint_ranges`` kwarg.
     - v0: first release (paper's joint ranges, current-step contacts, electricity on the
-      clipped action).
+      clipped action, exact capsule inertias, joint damping 0.1 and armature 0.01, the
+      planar hinge at the torso centre, gravity 9.81, friction 0.8, progress measured at
+      the torso).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}

@@ -63,7 +63,8 @@ def default_reward_terms(
     Args:
         height: torso height, m.
         pitch: torso pitch, rad.
-        progress: potential difference, ≈ forward speed (m/s).
+        progress: potential difference (m/s; the position it uses is the task's, see
+            ``WalkTaskConfig.progress_sites``).
         action: (6,) clipped action.
         joint_speed_obs: (6,) 0.1 · joint velocity (Roboschool's observed joint speed).
         joint_pos_norm: (6,) joint angles normalised to [-1, 1] over their ranges.
