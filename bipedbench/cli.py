@@ -211,7 +211,15 @@ def run(
         int | None,
         typer.Option(help="Training steps (default: 300000 walker2d / --env, 1000000 atlas)."),
     ] = None,
-    reward: Annotated[str, typer.Option(help="Training reward spec.")] = "default",
+    reward: Annotated[
+        str | None,
+        typer.Option(
+            help="Training reward spec: paper (default on a robot: r^d − 0.5 + r^s + r^n + "
+            "r^lhs + r^cg), default (r^d; the default with --env), paper_rd (r^d − 0.5, the "
+            "paper's baseline), paper_authors (paper with the authors' r^s), all, or terms "
+            "joined by + from rd, offset, rs, rs_whole, rn, rlhs, rcg, rgs."
+        ),
+    ] = None,
     out: Annotated[
         Path | None,
         typer.Option(help="New run directory (default: runs/AGENT-ENV-sSEED-TIME)."),
@@ -343,9 +351,10 @@ def run(
             130,
         ) from None
     st = trainer.state
+    walks = "" if st.best_walks is None else f" ({st.best_walks:.0%} of its episodes walk)"
     typer.echo(
         f"Done: {st.step} steps in {run_dir}; best evaluation {st.best_return:.2f} "
-        f"at step {st.best_step}."
+        f"at step {st.best_step}{walks}."
     )
 
 
@@ -405,6 +414,10 @@ def eval_(
         "std_return": result.std_return,
         "mean_length": result.mean_length,
         "returns": result.returns.tolist(),
+        "walks": None if result.verdicts is None else [v.walks for v in result.verdicts],
+        "displacement": (
+            None if result.verdicts is None else [v.displacement for v in result.verdicts]
+        ),
     }
     if as_json:
         typer.echo(json.dumps(summary))
@@ -412,7 +425,7 @@ def eval_(
     typer.echo(
         f"{summary['env']}: {policy} policy (step {step}), {episodes} episodes: "
         f"return {result.mean_return:.2f} ± {result.std_return:.2f}, "
-        f"length {result.mean_length:.1f}"
+        f"length {result.mean_length:.1f}" + (f", {result.walks_text()}" if result.verdicts else "")
     )
 
 

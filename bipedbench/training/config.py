@@ -118,8 +118,10 @@ class RunConfig:
     """The agent's config dataclass as a dict (missing fields take its defaults)."""
     train: TrainConfig = field(default_factory=TrainConfig)
     env: EnvConfig = field(default_factory=EnvConfig)
-    reward: str = "default"
-    """Training reward spec (the test reward is always r^d)."""
+    reward: str | None = None
+    """Training reward spec (the test reward is always r^d); ``None``: ``paper`` on a
+    bipedbench robot (the paper's best, r^d − 0.5 + r^s + r^n + r^lhs + r^cg), ``default``
+    (r^d) on another Gymnasium env (``--env``), resolved when the run starts."""
     device: str = "auto"
     """Torch device: auto (cuda when available), cpu, cuda, cuda:N."""
     matmul_precision: str = "highest"

@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from bipedbench.agents.common import Agent
+from bipedbench.analysis.walking import WalkVerdict, walk_verdict
 from bipedbench.training.environment import ActionScaler, ObsWindow, episode_seed
 
 EVAL_STREAM = 1
@@ -16,10 +17,37 @@ EVAL_STREAM = 1
 
 @dataclass
 class EvalResult:
-    """Returns and lengths of the evaluation episodes."""
+    """Returns and lengths of the evaluation episodes, and each one's ``walks`` verdict
+    (:mod:`bipedbench.analysis.walking`) where the env reports positions and contacts."""
 
     returns: np.ndarray
     lengths: np.ndarray
+    verdicts: list[WalkVerdict] | None = None
+
+    @property
+    def walks_fraction(self) -> float:
+        """Fraction of episodes that walk (NaN when the env cannot tell)."""
+        if not self.verdicts:
+            return float("nan")
+        return float(np.mean([v.walks for v in self.verdicts]))
+
+    @property
+    def mean_displacement(self) -> float:
+        if not self.verdicts:
+            return float("nan")
+        return float(np.mean([v.displacement for v in self.verdicts]))
+
+    @property
+    def mean_right_heel_strikes(self) -> float:
+        if not self.verdicts:
+            return float("nan")
+        return float(np.mean([v.right_heel_strikes for v in self.verdicts]))
+
+    def walks_text(self) -> str:
+        """``"7/10 walk"``, or ``""`` when the env cannot tell."""
+        if not self.verdicts:
+            return ""
+        return f"{sum(v.walks for v in self.verdicts)}/{len(self.verdicts)} walk"
 
     @property
     def mean_return(self) -> float:
@@ -35,21 +63,33 @@ class EvalResult:
 
 
 def evaluate(agent: Agent, env: gym.Env, episodes: int, seed: int) -> EvalResult:
-    """Runs ``episodes`` noise-free episodes; episode i is reset with the same seed each call."""
+    """Runs ``episodes`` noise-free episodes; episode i is reset with the same seed each call.
+
+    Where ``info`` has ``x_position`` and ``foot_contacts`` (every bipedbench env), each
+    episode also gets its ``walks`` verdict.
+    """
     scale = ActionScaler(env.action_space)
     window = ObsWindow(agent.window, env.observation_space.shape[0])
     returns, lengths = np.zeros(episodes), np.zeros(episodes, np.int64)
+    verdicts: list[WalkVerdict] = []
     for i in range(episodes):
-        obs, _ = env.reset(seed=episode_seed(seed, EVAL_STREAM, i))
+        obs, info = env.reset(seed=episode_seed(seed, EVAL_STREAM, i))
+        tracked = "x_position" in info and "foot_contacts" in info
+        x_start = info.get("x_position", 0.0)
+        right = [bool(info["foot_contacts"][0])] if tracked else []
         window.reset(obs)
         done = False
         while not done:
-            obs, reward, terminated, truncated, _ = env.step(scale(agent.act(window.value)))
+            obs, reward, terminated, truncated, info = env.step(scale(agent.act(window.value)))
             window.push(obs)
             returns[i] += float(reward)
             lengths[i] += 1
             done = terminated or truncated
-    return EvalResult(returns, lengths)
+            if tracked:
+                right.append(bool(info["foot_contacts"][0]))
+        if tracked:
+            verdicts.append(walk_verdict(x_start, info["x_position"], np.array(right)))
+    return EvalResult(returns, lengths, verdicts if len(verdicts) == episodes else None)
 
 
 def restore_agent(

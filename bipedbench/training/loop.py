@@ -31,6 +31,7 @@ import torch
 
 from bipedbench.agents import get_agent
 from bipedbench.agents.common import Batch
+from bipedbench.rewards.spec import parse_reward_spec
 from bipedbench.training.buffer import ReplayBuffer
 from bipedbench.training.checkpoint import (
     CheckpointError,
@@ -70,6 +71,9 @@ EVAL_COLUMNS = [
     "mean_length",
     "min_return",
     "max_return",
+    "walks",
+    "mean_displacement",
+    "mean_right_heel_strikes",
     "wall_time",
 ]
 TRAIN_COLUMNS = [
@@ -152,6 +156,7 @@ class LoopState:
     episode: int = 0
     best_return: float | None = None
     best_step: int | None = None
+    best_walks: float | None = None
     elapsed: float = 0.0
     last_checkpoint: int = 0
     last_eval: float | None = None
@@ -184,14 +189,25 @@ class Trainer:
             agent_config=to_jsonable(self.agent_config),
             train=train,
             env=env,
-            reward=config.reward,
+            reward=config.reward or ("default" if config.env.env else "paper"),
             device=config.device,
             matmul_precision=config.matmul_precision,
             flush_denormal=config.flush_denormal,
         )
-        self.shaper = make_reward_shaper(config.reward)
+        self.shaper = make_reward_shaper(self.config.reward)
         self.env = make_env(env)
         self.eval_env = make_env(env)
+        if parse_reward_spec(self.config.reward).has_gait_terms:
+            _, info = self.env.reset(seed=train.seed)
+            missing = [k for k in ("foot_contacts", "joint_angles") if k not in info]
+            if missing:
+                self.env.close()
+                self.eval_env.close()
+                raise ConfigError(
+                    f"--reward {self.config.reward} has gait terms, which need "
+                    f"info[{missing[0]!r}] (bipedbench's robot envs report it); "
+                    f"{gym_id(env)} does not: use --reward default or paper_rd"
+                )
         if config.train.log_rerun and not hasattr(self.eval_env.unwrapped, "robot"):
             raise ConfigError("--log-rerun needs a bipedbench env (--backend/--robot), not --env")
         self.obs_dim = self.env.observation_space.shape[0]
@@ -303,7 +319,12 @@ class Trainer:
             while self.state.step < self.config.train.steps:
                 self._episode()
         st = self.state
-        summary = {"steps": st.step, "best_return": st.best_return, "best_step": st.best_step}
+        summary = {
+            "steps": st.step,
+            "best_return": st.best_return,
+            "best_step": st.best_step,
+            "best_walks": st.best_walks,
+        }
         write_json(self.run_dir / "summary.json", {**summary, "wall_time": self._wall_time()})
         return self.eval_log.rows()
 
@@ -419,12 +440,17 @@ class Trainer:
                 "mean_length": result.mean_length,
                 "min_return": float(result.returns.min()),
                 "max_return": float(result.returns.max()),
+                # fraction of episodes that walk (analysis.walking); empty for other envs
+                "walks": _blank_nan(result.walks_fraction),
+                "mean_displacement": _blank_nan(result.mean_displacement),
+                "mean_right_heel_strikes": _blank_nan(result.mean_right_heel_strikes),
                 "wall_time": self._wall_time(),
             }
         )
         st.last_eval = result.mean_return
         if st.best_return is None or result.mean_return > st.best_return:
             st.best_return, st.best_step = result.mean_return, st.step
+            st.best_walks = None if math.isnan(result.walks_fraction) else result.walks_fraction
             save_best_policy(
                 self.run_dir, self.config.agent, self.agent, st.step, result.mean_return
             )
@@ -479,6 +505,10 @@ def _add_terms(
         if key.startswith("reward_") and np.ndim(value) == 0:
             with contextlib.suppress(TypeError, ValueError):
                 totals[f"env_{key}"] = totals.get(f"env_{key}", 0.0) + float(value)
+
+
+def _blank_nan(value: float) -> float | str:
+    return "" if math.isnan(value) else value
 
 
 @contextlib.contextmanager
