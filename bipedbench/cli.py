@@ -1,5 +1,6 @@
 """The ``bipedbench`` command line: ``run`` (train), ``eval`` (re-evaluate), ``agents``,
-``envs`` (list the environments), ``rollout`` (log a policy's rollouts to rerun).
+``envs`` (list the environments), ``rollout`` (log a policy's rollouts to rerun), ``analyze``
+(gait similarity to humans).
 
 Agent hyper-parameters are flags generated from the chosen agent's config dataclass, e.g.
 ``bipedbench run --agent atd3 --beta 0.2 --hidden-sizes 256,256``; ``bipedbench agents NAME``
@@ -15,6 +16,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any
 
+import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -426,6 +428,80 @@ def eval_(
         f"{summary['env']}: {policy} policy (step {step}), {episodes} episodes: "
         f"return {result.mean_return:.2f} ± {result.std_return:.2f}, "
         f"length {result.mean_length:.1f}" + (f", {result.walks_text()}" if result.verdicts else "")
+    )
+
+
+@app.command()
+def analyze(
+    run_dir: Annotated[Path, typer.Argument(help="A run directory written by `bipedbench run`.")],
+    episodes: Annotated[int, typer.Option(min=1, help="Deterministic test episodes.")] = 10,
+    policy: Annotated[str, typer.Option(help="best (best_policy.pt) or last (checkpoint).")] = (
+        "best"
+    ),
+    reference: Annotated[
+        Path | None,
+        typer.Option(help="Human gait CSV (default: the packaged Schwartz 2008 reference)."),
+    ] = None,
+    speed: Annotated[str, typer.Option(help="Speed band of the reference.")] = "Free",
+    seed: Annotated[int, typer.Option(help="Episode i resets with seed + i.")] = 0,
+    out: Annotated[
+        Path | None, typer.Option(help="Output directory (default: RUN_DIR/analysis).")
+    ] = None,
+) -> None:
+    """Gait similarity to humans of a run's policy (the paper's cosine, DTW, Fréchet,
+    cadence, step length, speed); writes gait_similarity.json and gait_curves.png."""
+    from bipedbench.analysis.gait_similarity import gait_similarity, load_human_gait
+    from bipedbench.report import plot_gait_curves
+    from bipedbench.rollout import load_policy, run_rollout
+    from bipedbench.training.environment import make_env as make_config_env
+
+    try:
+        trained = _run_env(str(run_dir))
+        if trained is None:
+            raise ConfigError(f"{run_dir} is not a run on a bipedbench robot env (no gait to cut)")
+        human = load_human_gait(reference, speed)
+        env = make_config_env(trained)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    try:
+        act = load_policy(run_dir, env, policy)
+        eps = run_rollout(env, act, episodes=episodes, seed=seed, policy_name=str(run_dir))
+        result = gait_similarity(
+            [e.joint_pos for e in eps],
+            [e.foot_contacts for e in eps],
+            [e.link_pos[:, 0, 0] for e in eps],
+            env.unwrapped.dt,
+            human,
+        )
+    except (OSError, RuntimeError, ValueError) as exc:
+        raise _fail(str(exc)) from None
+    finally:
+        env.close()
+    target = out or run_dir / "analysis"
+    target.mkdir(parents=True, exist_ok=True)
+    data = {
+        "run_dir": str(run_dir),
+        "env": env.spec.id if env.spec else "",
+        "policy": policy,
+        "episodes": episodes,
+        "seed": seed,
+        "mean_length": float(np.mean([e.n_steps for e in eps])),
+        **result.to_dict(),
+    }
+    (target / "gait_similarity.json").write_text(json.dumps(data, indent=2) + "\n")
+    png = plot_gait_curves(result, target / "gait_curves.png", f"{data['env']} · {run_dir.name}")
+    table = Table("joint", "cosine", "DTW (deg)", "Fréchet (deg)", "in human ±SD band")
+    for name, j in result.joints.items():
+        table.add_row(
+            name, f"{j.cosine:.3f}", f"{j.dtw_deg:.1f}", f"{j.frechet_deg:.1f}", f"{j.in_band:.0%}"
+        )
+    console.print(table)
+    console.print(
+        f"similarity (mean cosine) {result.score:.3f} over {result.gaits[0]} right / "
+        f"{result.gaits[1]} left gaits; cadence {result.cadence:.1f} steps/min, step length "
+        f"{result.step_length:.2f} m, speed {result.speed:.2f} m/s\nwrote "
+        f"{target / 'gait_similarity.json'} and {png}",
+        highlight=False,
     )
 
 

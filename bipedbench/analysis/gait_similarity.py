@@ -27,6 +27,7 @@ gait), step length (forward distance per step, m) and forward speed (m/s) over t
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -100,11 +101,7 @@ def gait_cycles(
     p = GaitRewardParams()
     min_steps = p.min_gait_steps if min_steps is None else min_steps
     strikes = heel_strikes(np.asarray(contacts, bool), p.debounce if debounce is None else debounce)
-    return [
-        (int(a), int(b))
-        for a, b in zip(strikes[:-1], strikes[1:], strict=True)
-        if b - a > min_steps
-    ]
+    return [(int(a), int(b)) for a, b in itertools.pairwise(strikes) if b - a > min_steps]
 
 
 def resample(curve: np.ndarray, points: int = POINTS) -> np.ndarray:
