@@ -506,6 +506,122 @@ def analyze(
 
 
 @app.command()
+def report(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Run directories (any methods, seeds).")],
+    out: Annotated[Path, typer.Option(help="Output directory.")] = Path("report"),
+    similarity: Annotated[
+        bool, typer.Option(help="Also analyze every run's best policy (gait similarity).")
+    ] = False,
+    episodes: Annotated[int, typer.Option(min=1, help="Episodes per run for --similarity.")] = 10,
+) -> None:
+    """Reward table (the paper's statistic, IQM + 95 % CI, walking seeds), learning curves
+    and optionally gait similarity, as report.md + PNGs."""
+    from bipedbench.report import write_report
+
+    try:
+        sims = _similarities(run_dirs, episodes) if similarity else None
+        path = write_report(run_dirs, out, sims)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    typer.echo(f"wrote {path} and {out / 'learning_curves.png'}")
+
+
+def _similarities(run_dirs: list[Path], episodes: int) -> dict[str, dict]:
+    """``bipedbench analyze`` of each run (best policy), keyed by run directory."""
+    out = {}
+    for run_dir in run_dirs:
+        analysis = run_dir / "analysis" / "gait_similarity.json"
+        analyze(
+            run_dir,
+            episodes=episodes,
+            policy="best",
+            reference=None,
+            speed="Free",
+            seed=0,
+            out=None,
+        )
+        out[str(run_dir)] = json.loads(analysis.read_text())
+    return out
+
+
+reproduce_app = typer.Typer(help="Reproduce a paper's experiments with the suite.")
+app.add_typer(reproduce_app, name="reproduce")
+
+
+@reproduce_app.command("paper")
+def reproduce_paper(
+    robot: Annotated[str, typer.Option(help="walker2d or atlas.")] = "walker2d",
+    backend: Annotated[str, typer.Option(help="pybullet or mujoco.")] = "pybullet",
+    seeds: Annotated[
+        str, typer.Option(help="Number of seeds (5: seeds 0-4), or a list/range: 0,3,7 or 0-4.")
+    ] = "5",
+    steps: Annotated[
+        int | None, typer.Option(help="Steps per run (default: the paper's, 300k / 1M).")
+    ] = None,
+    methods: Annotated[
+        str | None,
+        typer.Option(help="Comma-separated subset of td3_rd, td3_gait, atd3_gait, atd3_rnn_gait."),
+    ] = None,
+    out: Annotated[Path, typer.Option(help="Root directory of the runs.")] = Path("runs/paper"),
+    jobs: Annotated[int, typer.Option(help="Runs at a time (one torch thread each).")] = 0,
+    executor: Annotated[str, typer.Option(help="local (subprocesses on this machine).")] = "local",
+    run_args: Annotated[
+        str, typer.Option(help="Extra `bipedbench run` flags for every new run, e.g. for tests.")
+    ] = "",
+    similarity_episodes: Annotated[
+        int, typer.Option(min=1, help="Episodes per run for the gait-similarity table.")
+    ] = 10,
+) -> None:
+    """Run the paper's table (TD3 + r^d, TD3/ATD3/ATD3_RNN + r^d + r̂^g) at its budget, resumably
+    (finished runs are skipped, killed ones resumed), then write ROOT/report/report.md."""
+    import os
+    import shlex
+
+    from bipedbench.reproduce import execute, paper_specs, run_state
+
+    try:
+        if executor != "local":
+            raise ConfigError(f"--executor {executor!r}: only 'local' exists so far")
+        specs = paper_specs(
+            out,
+            robot,
+            backend,
+            parse_seeds(seeds),
+            methods.split(",") if methods else None,
+            steps,
+            shlex.split(run_args),
+        )
+        codes = execute(specs, jobs or max(1, len(os.sched_getaffinity(0))), typer.echo)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    failed = [str(d) for d, code in codes.items() if code != 0]
+    if failed:
+        raise _fail(f"{len(failed)} run(s) failed (see their .log): {', '.join(failed)}")
+    unfinished = [str(s.run_dir) for s in specs if run_state(s) != "finished"]
+    if unfinished:
+        raise _fail(f"not finished: {', '.join(unfinished)}; run the same command again")
+    dirs = [s.run_dir for s in specs]
+    report(dirs, out=out / "report", similarity=True, episodes=similarity_episodes)
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``5`` → 0…4; ``0,3,7``; ``2-4`` → 2, 3, 4; combinations ``0-2,7``."""
+    text = text.strip()
+    if text.isdigit():
+        return list(range(int(text)))
+    seeds: list[int] = []
+    try:
+        for part in text.split(","):
+            lo, dash, hi = part.strip().partition("-")
+            seeds += list(range(int(lo), int(hi) + 1)) if dash else [int(lo)]
+    except ValueError:
+        raise ConfigError(f"--seeds takes N, a list 0,3,7 or a range 0-4, got {text!r}") from None
+    if len(set(seeds)) != len(seeds) or not seeds:
+        raise ConfigError(f"--seeds {text!r}: empty or repeated seeds")
+    return seeds
+
+
+@app.command()
 def envs() -> None:
     """List the registered environments."""
     from bipedbench.backends import BACKENDS

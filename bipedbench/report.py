@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import csv
+import json
+import math
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from bipedbench import paper
 from bipedbench.analysis.gait_similarity import JOINTS, POINTS, GaitSimilarity, resample
 
 
@@ -49,3 +55,280 @@ def plot_gait_curves(result: GaitSimilarity, path: str | Path, title: str = "") 
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+# --- runs: learning curves and the reward table ------------------------------------------
+
+
+@dataclass
+class RunRecord:
+    """What a report needs of one run directory (``config.json``, ``evaluations.csv``,
+    ``summary.json``)."""
+
+    path: Path
+    agent: str
+    reward: str
+    env_id: str
+    robot: str | None
+    seed: int
+    steps_planned: int
+    steps: np.ndarray
+    returns: np.ndarray
+    walks: np.ndarray
+    finished: bool
+
+    @property
+    def best(self) -> int:
+        """Index of the best evaluation (the paper's statistic is its return)."""
+        return int(np.argmax(self.returns))
+
+    @property
+    def walks_at_best(self) -> float:
+        return float(self.walks[self.best]) if len(self.walks) else math.nan
+
+
+def read_run(path: str | Path) -> RunRecord:
+    """A run directory's record; a directory without evaluations raises ``ValueError``."""
+    path = Path(path)
+    try:
+        saved = json.loads((path / "config.json").read_text())
+        with (path / "evaluations.csv").open(newline="") as f:
+            rows = list(csv.DictReader(f))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable run directory ({exc})") from None
+    if not rows:
+        raise ValueError(f"{path}: no evaluation yet")
+    run = saved["run"]
+    summary = path / "summary.json"
+    planned = int(run["train"]["steps"])
+    done = summary.is_file() and json.loads(summary.read_text()).get("steps", 0) >= planned
+    walks = [float(r["walks"]) if r.get("walks") not in (None, "") else math.nan for r in rows]
+    kwargs = run["env"].get("env_kwargs") or {}
+    env_id = saved.get("gym_id", "?")
+    if kwargs:
+        env_id += " (" + ", ".join(f"{k}={v}" for k, v in sorted(kwargs.items())) + ")"
+    return RunRecord(
+        path=path,
+        agent=run["agent"],
+        reward=run.get("reward") or "default",
+        env_id=env_id,
+        robot=None if run["env"].get("env") else run["env"].get("robot"),
+        seed=int(run["train"]["seed"]),
+        steps_planned=planned,
+        steps=np.array([float(r["step"]) for r in rows]),
+        returns=np.array([float(r["mean_return"]) for r in rows]),
+        walks=np.array(walks),
+        finished=done,
+    )
+
+
+def group_runs(runs: list[RunRecord]) -> dict[tuple[str, str, str], list[RunRecord]]:
+    """Runs grouped by (env id, agent, reward): one method on one env, its seeds."""
+    groups: dict[tuple[str, str, str], list[RunRecord]] = {}
+    for run in runs:
+        groups.setdefault((run.env_id, run.agent, run.reward), []).append(run)
+    return {k: sorted(v, key=lambda r: r.seed) for k, v in sorted(groups.items())}
+
+
+def ema(values: np.ndarray, weight: float = 0.8) -> np.ndarray:
+    """Exponential moving average, s_t = weight · s_{t−1} + (1 − weight) · x_t, s_0 = x_0
+    (TensorBoard's smoothing; the paper plots its curves with weight 0.8)."""
+    out = np.empty(len(values))
+    for i, x in enumerate(values):
+        out[i] = x if i == 0 else weight * out[i - 1] + (1 - weight) * x
+    return out
+
+
+def method_label(agent: str, reward: str) -> str:
+    name = paper.method_of(agent, reward)
+    return paper.METHODS[name].label if name else f"{agent} + {reward}"
+
+
+def plot_learning_curves(
+    groups: dict[tuple[str, str, str], list[RunRecord]], path: str | Path
+) -> Path:
+    """EMA-0.8 test reward of each run, mean ± SD over a method's seeds, one panel per env."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = sorted({env for env, _, _ in groups})
+    fig, axes = plt.subplots(1, len(envs), figsize=(7 * len(envs), 4.2), squeeze=False)
+    for ax, env in zip(axes[0], envs, strict=True):
+        for (env_id, agent, reward), runs in groups.items():
+            if env_id != env:
+                continue
+            n = min(len(r.steps) for r in runs)  # runs cut at the shortest one
+            steps = runs[0].steps[:n]
+            curves = np.array([ema(r.returns[:n]) for r in runs])
+            mean, sd = curves.mean(axis=0), curves.std(axis=0)
+            line = ax.plot(steps, mean, label=f"{method_label(agent, reward)} ({len(runs)})")
+            ax.fill_between(steps, mean - sd, mean + sd, alpha=0.2, color=line[0].get_color())
+        ax.set_title(env)
+        ax.set_xlabel("environment steps")
+        ax.set_ylabel("test reward Σ r^d (EMA 0.8)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+@dataclass
+class MethodRow:
+    """One method on one env: the paper's statistic and robust ones over its seeds."""
+
+    env_id: str
+    agent: str
+    reward: str
+    seeds: list[int]
+    best: np.ndarray  # highest test reward of each seed
+    iqm: float
+    iqm_ci: tuple[float, float]
+    walking_seeds: int | None  # None: the runs predate the walks verdict
+    steps: int
+    finished: int
+
+    @property
+    def label(self) -> str:
+        return method_label(self.agent, self.reward)
+
+
+def iqm_with_ci(values: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[float, float, float]:
+    """Interquartile mean of ``values`` (one per seed) and its 95 % stratified-bootstrap CI
+    (rliable)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    scores = {"m": np.asarray(values, float).reshape(-1, 1)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)  # arch's RandomState deprecation
+        point, ci = rly.get_interval_estimates(
+            scores,
+            lambda x: np.array([metrics.aggregate_iqm(x)]),
+            reps=reps,
+            random_state=np.random.RandomState(seed),
+        )
+    return float(point["m"][0]), float(ci["m"][0, 0]), float(ci["m"][1, 0])
+
+
+def method_rows(groups: dict[tuple[str, str, str], list[RunRecord]]) -> list[MethodRow]:
+    """The reward table: a seed walks when most episodes of its best evaluation walk."""
+    rows = []
+    for (env_id, agent, reward), runs in groups.items():
+        best = np.array([r.returns[r.best] for r in runs])
+        iqm, lo, hi = iqm_with_ci(best)
+        rows.append(
+            MethodRow(
+                env_id=env_id,
+                agent=agent,
+                reward=reward,
+                seeds=[r.seed for r in runs],
+                best=best,
+                iqm=iqm,
+                iqm_ci=(lo, hi),
+                walking_seeds=(
+                    None
+                    if any(math.isnan(r.walks_at_best) for r in runs)
+                    else sum(r.walks_at_best >= 0.5 for r in runs)
+                ),
+                steps=int(min(r.steps[-1] for r in runs)),
+                finished=sum(r.finished for r in runs),
+            )
+        )
+    return rows
+
+
+def reward_table_md(rows: list[MethodRow], robot: str | None = None) -> str:
+    """Markdown: measured beside the paper's numbers (when ``robot`` is one of the paper's)."""
+    reference = paper.REWARD_TABLE.get(robot or "", {})
+    lines = [
+        "| env | method | seeds (finished) | steps | highest test reward, mean ± SD "
+        "| IQM [95 % CI] | median | walking seeds | paper (5 seeds) |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        name = paper.method_of(r.agent, r.reward)
+        ref = reference.get(name or "")
+        ref_text = f"{ref[0]:.2f} ± {ref[1]:.2f}" if ref else "—"
+        sd = float(r.best.std()) if len(r.best) > 1 else math.nan
+        walking = "—" if r.walking_seeds is None else f"{r.walking_seeds}/{len(r.seeds)}"
+        lines.append(
+            f"| {r.env_id} | {r.label} | {len(r.seeds)} ({r.finished}) | {r.steps:,} "
+            f"| {r.best.mean():.1f} ± {sd:.1f} "
+            f"| {r.iqm:.1f} [{r.iqm_ci[0]:.1f}, {r.iqm_ci[1]:.1f}] "
+            f"| {np.median(r.best):.1f} | {walking} | {ref_text} |"
+        )
+    return "\n".join(lines)
+
+
+def write_report(
+    run_dirs: list[str | Path],
+    out: str | Path,
+    similarity: dict[str, dict] | None = None,
+    title: str = "bipedbench report",
+) -> Path:
+    """``report.md`` and ``learning_curves.png`` in ``out`` for ``run_dirs``; with
+    ``similarity`` (run dir → ``bipedbench analyze`` JSON) also the similarity table."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    runs = [read_run(p) for p in run_dirs]
+    groups = group_runs(runs)
+    rows = method_rows(groups)
+    plot_learning_curves(groups, out / "learning_curves.png")
+    robots = {r.robot for r in runs}
+    robot = robots.pop() if len(robots) == 1 else None
+    parts = [
+        f"# {title}",
+        "",
+        "Highest test reward: the best evaluation of each seed (10 deterministic episodes of "
+        "Σ r^d), the paper's statistic; IQM with a 95 % stratified-bootstrap CI over the seeds "
+        "(rliable); a seed walks when most episodes of its best evaluation walk (forward ≥ 5 m "
+        "and ≥ 10 right heel strikes, `bipedbench.analysis.walking`). Scores from different "
+        "backends are not comparable.",
+        "",
+        reward_table_md(rows, robot),
+        "",
+        "![learning curves](learning_curves.png)",
+        "",
+        "Learning curves: EMA 0.8 of the test reward, mean ± SD over seeds.",
+    ]
+    if similarity:
+        parts += ["", "## Gait similarity to humans", "", _similarity_md(runs, similarity, robot)]
+    parts += ["", "## Runs", ""]
+    parts += [
+        f"- `{r.path}`: {r.agent}, `--reward {r.reward}`, seed {r.seed}, "
+        f"{int(r.steps[-1]):,} / {r.steps_planned:,} steps{'' if r.finished else ' (unfinished)'}"
+        for r in runs
+    ]
+    path = out / "report.md"
+    path.write_text("\n".join(parts) + "\n")
+    return path
+
+
+def _similarity_md(runs: list[RunRecord], similarity: dict[str, dict], robot: str | None) -> str:
+    reference = paper.SIMILARITY.get(robot or "", {})
+    lines = [
+        "| method | seed | similarity (mean cosine) | hip / knee / ankle cosine | DTW hip / knee / "
+        "ankle (deg) | cadence (steps/min) | speed (m/s) | paper |",
+        "|---|---:|---:|---|---|---:|---:|---:|",
+    ]
+    for run in runs:
+        data = similarity.get(str(run.path))
+        if not data:
+            continue
+        j = data["joints"]
+        name = paper.method_of(run.agent, run.reward)
+        ref = reference.get(name or "")
+        cosines = " / ".join(f"{j[k]['cosine']:.2f}" for k in JOINTS)
+        dtw = " / ".join(f"{j[k]['dtw_deg']:.1f}" for k in JOINTS)
+        ref_text = "—" if ref is None else f"{ref:.2f}"
+        lines.append(
+            f"| {method_label(run.agent, run.reward)} | {run.seed} | {data['score']:.3f} "
+            f"| {cosines} | {dtw} | {data['cadence_steps_per_min']:.1f} "
+            f"| {data['speed_m_per_s']:.2f} | {ref_text} |"
+        )
+    return "\n".join(lines)

@@ -1,0 +1,106 @@
+"""`bipedbench reproduce paper` at tiny budgets: the run set, resume after a kill, the
+report; `bipedbench report` on its own."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from bipedbench.cli import app, parse_seeds
+from bipedbench.reproduce import paper_specs, run_state
+
+TINY = "--start-steps 150 --eval-every 150 --eval-episodes 1 --hidden-sizes 8,8"
+TINY += " --checkpoint-every 150"
+
+
+def test_seed_lists_and_bad_input():
+    assert parse_seeds("3") == [0, 1, 2]
+    assert parse_seeds("0,3,7") == [0, 3, 7]
+    assert parse_seeds("2-4,9") == [2, 3, 4, 9]
+    for bad in ("a", "1,1", "3-x"):
+        with pytest.raises(ValueError, match="--seeds"):
+            parse_seeds(bad)
+    with pytest.raises(ValueError, match="unknown method"):
+        paper_specs(Path("x"), "walker2d", "pybullet", [0], ["sac"])
+
+
+def test_the_paper_table_is_four_methods_at_the_paper_budget(tmp_path):
+    specs = paper_specs(tmp_path, "walker2d", "pybullet", [0, 1])
+    assert [s.method for s in specs[::2]] == ["td3_rd", "td3_gait", "atd3_gait", "atd3_rnn_gait"]
+    first = dict(zip(specs[0].args[::2], specs[0].args[1::2], strict=True))
+    assert first == {
+        "--backend": "pybullet",
+        "--robot": "walker2d",
+        "--agent": "td3",
+        "--reward": "paper_rd",
+        "--seed": "0",
+        "--steps": "300000",
+    }
+    assert paper_specs(tmp_path, "atlas", "mujoco", [0])[0].steps == 1_000_000
+    assert specs[3].run_dir == tmp_path / "td3_gait" / "s1"
+
+
+def _reproduce(root: Path, steps: int) -> list[str]:
+    return [
+        sys.executable, "-m", "bipedbench.cli", "reproduce", "paper",
+        "--methods", "td3_rd,td3_gait", "--seeds", "2", "--steps", str(steps),
+        "--out", str(root), "--jobs", "2", "--run-args", TINY, "--similarity-episodes", "1",
+    ]  # fmt: skip
+
+
+def test_reproduce_resumes_after_a_kill_and_writes_the_report(tmp_path):
+    root = tmp_path / "paper"
+    proc = subprocess.Popen(
+        _reproduce(root, 900), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+        start_new_session=True,
+    )  # fmt: skip
+    checkpoint = root / "td3_rd" / "s0" / "checkpoints" / "latest.json"
+    deadline = time.monotonic() + 120
+    while not checkpoint.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert checkpoint.exists(), "the first run never checkpointed"
+    os.killpg(proc.pid, signal.SIGKILL)  # the whole process group, as a lost session would
+    proc.wait()
+    specs = paper_specs(root, "walker2d", "pybullet", [0, 1], ["td3_rd", "td3_gait"], 900)
+    assert run_state(specs[0]) == "resume"
+    done = subprocess.run(_reproduce(root, 900), capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert f"resuming: {specs[0].run_dir}" in done.stdout
+    assert all(run_state(s) == "finished" for s in specs)
+    with (specs[0].run_dir / "evaluations.csv").open() as f:
+        steps = [int(r["step"]) for r in csv.DictReader(f)]
+    assert steps == [150, 300, 450, 600, 750, 900], "resumed where it stopped, nothing twice"
+    report = (root / "report" / "report.md").read_text()
+    assert "TD3 + r^d |" in report and "TD3 + r^d + r̂^g" in report
+    assert "1592.06 ± 578.32" in report, "the paper's number as a reference"
+    assert "## Gait similarity to humans" in report
+    assert (root / "report" / "learning_curves.png").stat().st_size > 10_000
+    again = subprocess.run(_reproduce(root, 900), capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0 and again.stdout.count("finished: ") == 4, again.stdout
+
+
+def test_report_command_on_runs(tmp_path):
+    runner = CliRunner()
+    dirs = []
+    for seed in (0, 1):
+        run = tmp_path / f"s{seed}"
+        args = ["run", "--backend", "mujoco", "--agent", "td3", "--reward", "paper_rd"]
+        args += ["--seed", str(seed), "--steps", "300", *TINY.split(), "--no-progress"]
+        args += ["--threads", "1", "--out", str(run)]
+        assert runner.invoke(app, args).exit_code == 0
+        dirs.append(str(run))
+    result = runner.invoke(app, ["report", *dirs, "--out", str(tmp_path / "rep")])
+    assert result.exit_code == 0, result.output
+    text = (tmp_path / "rep" / "report.md").read_text()
+    assert "| bipedbench/Walker2d-mujoco-v1 | TD3 + r^d | 2 (2) | 300 |" in text
+    assert "0/2" in text, "walking seeds"
+    bad = runner.invoke(app, ["report", str(tmp_path / "nothing")])
+    assert bad.exit_code == 1 and "not a readable run directory" in bad.output
