@@ -99,6 +99,13 @@ class ATD3:
         obs = obs_tensor(obs_window, self.device)[:, -1]
         return self.actor(obs)[0].cpu().numpy()
 
+    @torch.no_grad()
+    def q_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """The critic value the paper's Q-error uses: (Q1 + Q2)/2, ``(B,)`` for windows
+        ``(B, T, obs_dim)`` (the newest observation of each)."""
+        last = obs[:, -1]
+        return 0.5 * (self.q1(last, action) + self.q2(last, action))
+
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         # MLPs see the newest observation of each window.
         return atd3_update(self, batch, batch.obs[:, -1], batch.next_obs[:, -1])

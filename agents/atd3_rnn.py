@@ -151,6 +151,12 @@ class ATD3RNN:
     def act(self, obs_window: np.ndarray) -> np.ndarray:
         return self.actor(obs_tensor(obs_window, self.device))[0].cpu().numpy()
 
+    @torch.no_grad()
+    def q_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """The critic value the paper's Q-error uses: (Q1 + Q2)/2 of the windows
+        ``(B, T, obs_dim)``, ``(B,)``."""
+        return 0.5 * (self.q1(obs, action) + self.q2(obs, action))
+
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         # ATD3's losses, with the GRUs reading whole (B, T, obs_dim) windows.
         return atd3_update(self, batch, batch.obs, batch.next_obs)

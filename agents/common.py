@@ -63,6 +63,9 @@ class Agent(Protocol):
         """Everything needed to resume: tensors, numbers, strings, nested dicts/lists."""
         ...
 
+    # Optional: ``q_estimate(obs (B, T, obs_dim), action (B, act_dim)) -> (B,)``, the critic
+    # value that ``bipedbench run --q-error`` compares with the true discounted return.
+
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restores what :meth:`state_dict` returned."""
         ...

@@ -100,6 +100,12 @@ class TD3:
         obs = obs_tensor(obs_window, self.device)[:, -1]
         return self.actor(obs)[0].cpu().numpy()
 
+    @torch.no_grad()
+    def q_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """The critic value the paper's Q-error uses: Q1 (the actor's critic), ``(B,)``
+        for windows ``(B, T, obs_dim)`` (the newest observation of each)."""
+        return self.q1(obs[:, -1], action)
+
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         cfg = self.config
         obs, next_obs = batch.obs[:, -1], batch.next_obs[:, -1]

@@ -256,6 +256,22 @@ def run(
     log_rerun: Annotated[
         bool, typer.Option(help="Log each new best policy's evaluation episode to rerun/.")
     ] = False,
+    q_error: Annotated[
+        bool,
+        typer.Option(
+            help="Measure the critic's true-Q error into q_error.csv (the paper's: with "
+            "--reward paper_rd; costs up to states × horizon env steps per measurement)."
+        ),
+    ] = False,
+    q_error_every: Annotated[
+        int, typer.Option(help="True Q every N steps (the estimate every N/10).")
+    ] = _TRAIN.q_error_every,
+    q_error_states: Annotated[
+        int, typer.Option(help="Restored states per true-Q measurement.")
+    ] = _TRAIN.q_error_states,
+    q_error_horizon: Annotated[
+        int, typer.Option(help="Steps per true-Q rollout at most.")
+    ] = _TRAIN.q_error_horizon,
     resume: Annotated[
         Path | None,
         typer.Option(help="Continue the run in this directory from its last checkpoint."),
@@ -326,6 +342,10 @@ def run(
                 checkpoint_every=checkpoint_every,
                 seed=seed,
                 log_rerun=log_rerun,
+                q_error=q_error,
+                q_error_every=q_error_every,
+                q_error_states=q_error_states,
+                q_error_horizon=q_error_horizon,
             )
             config = RunConfig(
                 agent,

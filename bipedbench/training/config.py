@@ -50,6 +50,15 @@ class TrainConfig:
     log_rerun: bool = False
     """Log the first evaluation episode of every new best policy to ``rerun/best_step<N>.rrd``
     in the run directory (bipedbench envs only)."""
+    q_error: bool = False
+    """Measure the critic's true-Q error (``q_error.csv``; ``bipedbench.analysis.q_error``):
+    bipedbench envs, agents with ``q_estimate``, reward specs without gait terms."""
+    q_error_every: int = 10_000
+    """True Q every this many steps; the estimate over buffer pairs ten times as often."""
+    q_error_states: int = 1_000
+    """Restored states per true-Q measurement."""
+    q_error_horizon: int = 500
+    """Steps per true-Q rollout at most."""
 
     def resolved(self, robot: str | None) -> TrainConfig:
         """A copy with the paper's per-robot values filled in and every value checked."""
@@ -66,6 +75,7 @@ class TrainConfig:
     def validate(self) -> None:
         """Raises :class:`ConfigError` for values outside their domain."""
         positive = ("steps", "eval_every", "eval_episodes", "batch_size", "checkpoint_every")
+        positive += ("q_error_every", "q_error_states", "q_error_horizon")
         for name in positive:
             value = getattr(self, name)
             if value is not None and value <= 0:

@@ -31,6 +31,14 @@ import torch
 
 from bipedbench.agents import get_agent
 from bipedbench.agents.common import Batch
+from bipedbench.analysis.q_error import (
+    QErrorConfig,
+    StateReservoir,
+    StoredState,
+    last_window_mean_abs,
+    normalised_error,
+    true_q,
+)
 from bipedbench.rewards.spec import parse_reward_spec
 from bipedbench.training.buffer import ReplayBuffer
 from bipedbench.training.checkpoint import (
@@ -75,6 +83,15 @@ EVAL_COLUMNS = [
     "mean_displacement",
     "mean_right_heel_strikes",
     "wall_time",
+]
+Q_ERROR_COLUMNS = [
+    "step",
+    "estimated_q",
+    "true_q",
+    "estimated_q_states",
+    "normalised_error",
+    "states",
+    "seconds",
 ]
 TRAIN_COLUMNS = [
     "step",
@@ -225,8 +242,32 @@ class Trainer:
         self.agent = agent_cls(self.obs_dim, self.act_dim, self.agent_config, self.device)
         self.buffer = ReplayBuffer(train.buffer_size, self.obs_dim, self.act_dim, self.agent.window)
         self.rng = np.random.default_rng(train.seed)
+        self.reservoir: StateReservoir | None = None
+        if train.q_error:
+            self._check_q_error()
+            # Own generators: measuring must not change the run's random streams.
+            self.reservoir = StateReservoir(
+                train.q_error_states, np.random.default_rng([train.seed, 2])
+            )
+            self.q_rng = np.random.default_rng([train.seed, 3])
         self.state = LoopState()
         self.run_dir: Path | None = None
+
+    def _check_q_error(self) -> None:
+        problems = []
+        if not hasattr(self.env.unwrapped, "snapshot"):
+            problems.append(
+                f"{gym_id(self.config.env)} cannot restore states (bipedbench envs can)"
+            )
+        if not hasattr(self.agent, "q_estimate"):
+            problems.append(f"agent {self.config.agent} has no q_estimate")
+        if parse_reward_spec(self.config.reward).has_gait_terms:
+            problems.append(
+                f"--reward {self.config.reward} has gait terms, which a restored state cannot "
+                "replay (the paper measures on paper_rd: r^d − 0.5)"
+            )
+        if problems:
+            raise ConfigError("--q-error: " + "; ".join(problems))
 
     # --- run directory ----------------------------------------------------------------
     def start(self, run_dir: Path) -> None:
@@ -259,6 +300,8 @@ class Trainer:
         assert self.run_dir is not None
         self.eval_log = CsvLog(self.run_dir / "evaluations.csv", EVAL_COLUMNS)
         self.train_log = CsvLog(self.run_dir / "train.csv", TRAIN_COLUMNS)
+        if self.reservoir is not None:
+            self.q_log = CsvLog(self.run_dir / "q_error.csv", Q_ERROR_COLUMNS)
 
     def finished(self, run_dir: Path) -> bool:
         """Whether ``run_dir`` already completed at least this config's number of steps."""
@@ -290,6 +333,9 @@ class Trainer:
         self._open_logs()
         self.eval_log.truncate_after(self.state.step)
         self.train_log.truncate_after(self.state.step)
+        if self.reservoir is not None:
+            # The reservoir (simulator snapshots) is not checkpointed: it refills from here.
+            self.q_log.truncate_after(self.state.step)
 
     def _save_checkpoint(self) -> None:
         assert self.run_dir is not None
@@ -325,6 +371,14 @@ class Trainer:
             "best_step": st.best_step,
             "best_walks": st.best_walks,
         }
+        if self.reservoir is not None:
+            rows = [r for r in self.q_log.rows() if r.get("normalised_error")]
+            summary["q_error_last_50k"] = last_window_mean_abs(
+                np.array([int(r["step"]) for r in rows]),
+                np.array([float(r["normalised_error"]) for r in rows]),
+                st.step,
+                QErrorConfig().window_steps,
+            )
         write_json(self.run_dir / "summary.json", {**summary, "wall_time": self._wall_time()})
         return self.eval_log.rows()
 
@@ -347,6 +401,9 @@ class Trainer:
             else:
                 noise = self.rng.normal(0.0, cfg.expl_noise, self.act_dim)
                 action = np.clip(self.agent.act(window.value) + noise, -1.0, 1.0)
+            if self.reservoir is not None and (slot := self.reservoir.offer()) is not None:
+                snapshot = self.env.unwrapped.snapshot()
+                self.reservoir.put(slot, StoredState(snapshot, action.copy(), window.value.copy()))
             next_obs, env_reward, terminated, truncated, info = self.env.step(self.scale(action))
             shaped = self.shaper.step(float(env_reward), info)
             terminated = bool(terminated) or shaped.terminate
@@ -362,6 +419,8 @@ class Trainer:
                 self._end_episode(len(ids), totals, t_start)
             if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
                 self._evaluate()
+            if self.reservoir is not None and st.step % (cfg.q_error_every // 10 or 1) == 0:
+                self._measure_q(true=st.step % cfg.q_error_every == 0)
             due = st.step - st.last_checkpoint >= cfg.checkpoint_every or st.step == cfg.steps
             if done and due:
                 st.last_checkpoint = st.step
@@ -428,6 +487,47 @@ class Trainer:
                 for j in range(n):
                     update(j)
         return {key: float((sums[key] / counts[key]).item()) for key in sums}
+
+    def _measure_q(self, true: bool) -> None:
+        """One row of q_error.csv: the estimate over buffer pairs, and with ``true`` the
+        true Q of the reservoir's states (the training env is put back as it was)."""
+        cfg, st = self.config.train, self.state
+        if len(self.buffer) < cfg.batch_size:
+            return
+        t0 = time.perf_counter()
+        arrays = self.buffer.sample(
+            min(QErrorConfig().estimate_pairs, len(self.buffer)), self.q_rng
+        )
+        estimate = self._q_estimate(arrays["obs"], arrays["action"])
+        row: dict[str, Any] = {"step": st.step, "estimated_q": estimate}
+        states = self.reservoir.states() if true else []
+        if states:
+            env = self.env.unwrapped
+            current = env.snapshot()
+            offset = parse_reward_spec(self.config.reward).offset
+            policy = self.agent.act
+            gamma = getattr(self.agent_config, "gamma", 0.99)
+            trues = [
+                true_q(env, s, policy, gamma, cfg.q_error_horizon, offset, self.scale)
+                for s in states
+            ]
+            env.restore(current)
+            on_states = self._q_estimate(
+                np.stack([s.window for s in states]), np.stack([s.action for s in states])
+            )
+            mean_true = float(np.mean(trues))
+            row |= {
+                "true_q": mean_true,
+                "estimated_q_states": on_states,
+                "normalised_error": normalised_error(on_states, mean_true),
+                "states": len(states),
+            }
+        row["seconds"] = time.perf_counter() - t0
+        self.q_log.append(row)
+
+    def _q_estimate(self, obs: np.ndarray, action: np.ndarray) -> float:
+        to = lambda a: torch.from_numpy(np.ascontiguousarray(a, np.float32)).to(self.device)  # noqa: E731
+        return float(self.agent.q_estimate(to(obs), to(action)).mean().item())
 
     def _evaluate(self) -> None:
         cfg, st = self.config.train, self.state

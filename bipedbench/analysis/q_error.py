@@ -1,0 +1,143 @@
+"""True-Q error: how far a critic's estimate is from the discounted return it estimates.
+
+The paper's measurement (its Q-value error, trained and tested on r^d − 0.5): every 1,000
+steps the estimated Q — the mean critic value over 10,000 buffer (s, a) pairs (TD3: Q1;
+ATD3, ATD3_RNN: (Q1 + Q2)/2, each agent's ``q_estimate``) — and every 10,000 steps the
+true Q of 1,000 buffer states, each restored into the simulator, its stored action taken
+and the current policy followed, the discounted training reward summed. Decided here:
+
+- **Which states.** A uniform sample of every training transition so far, kept as a
+  reservoir (Algorithm R, :class:`StateReservoir`) of ``capacity`` states: each holds the
+  env snapshot taken just before the transition's action (exact on both backends: MuJoCo's
+  full integration state, PyBullet's in-server ``saveState``), the action and the agent's
+  observation window. Its memory is the reservoir's, not the buffer's: it does not grow
+  with the run (``benchmarks/RESULTS.md`` has the measured bytes).
+- **How far.** Each rollout runs until the episode terminates or for ``horizon`` steps
+  (default 500: γ^500 < 0.7 %); the time limit is not applied, as the critic bootstraps
+  through it.
+- **Error.** normalised error = (mean estimate − mean true Q) / |mean true Q| over the same
+  restored (s, a) pairs; the 10,000-pair estimate is logged beside it. The run's figure is the
+  mean |normalised error| over the measurements in its last 50,000 steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+
+class Restorable(Protocol):
+    """An env whose exact state can be taken and given back (``bipedbench.BipedEnv``)."""
+
+    def snapshot(self) -> Any: ...
+
+    def restore(self, snapshot: Any) -> None: ...
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]: ...
+
+
+@dataclass
+class StoredState:
+    """A training transition's start, exactly restorable: the env snapshot before the
+    action, the action (agent scale, [-1, 1]) and the agent's observation window."""
+
+    snapshot: Any
+    action: np.ndarray
+    window: np.ndarray
+
+
+class StateReservoir:
+    """A uniform random sample of ``capacity`` of the transitions offered so far.
+
+    Call :meth:`offer` once per transition, before the env steps: it says where to store the
+    transition (a slot index) or ``None``; then :meth:`put` the state there.
+    """
+
+    def __init__(self, capacity: int, rng: np.random.Generator) -> None:
+        if capacity < 1:
+            raise ValueError(f"reservoir capacity must be ≥ 1, got {capacity}")
+        self.capacity = capacity
+        self.rng = rng
+        self.seen = 0
+        self.items: list[StoredState | None] = []
+
+    def offer(self) -> int | None:
+        self.seen += 1
+        if len(self.items) < self.capacity:
+            self.items.append(None)
+            return len(self.items) - 1
+        j = int(self.rng.integers(self.seen))
+        return j if j < self.capacity else None
+
+    def put(self, slot: int, state: StoredState) -> None:
+        self.items[slot] = state
+
+    def states(self) -> list[StoredState]:
+        return [s for s in self.items if s is not None]
+
+
+def discounted_return(rewards: np.ndarray, gamma: float) -> float:
+    """Σ_k γ^k r_k."""
+    rewards = np.asarray(rewards, float)
+    return float(np.sum(rewards * gamma ** np.arange(len(rewards))))
+
+
+def true_q(
+    env: Restorable,
+    state: StoredState,
+    policy,
+    gamma: float,
+    horizon: int,
+    reward_offset: float = 0.0,
+    scale=lambda a: a,
+) -> float:
+    """The discounted return from ``state``: restore, take its action, then follow
+    ``policy`` (observation window → action in [-1, 1]) for up to ``horizon`` steps in all,
+    stopping at termination; ``reward_offset`` is added to every reward (e.g. −0.5)."""
+    env.restore(state.snapshot)
+    window = np.array(state.window, copy=True)
+    action = state.action
+    rewards = []
+    for _ in range(horizon):
+        obs, reward, terminated, _truncated, _ = env.step(scale(action))
+        rewards.append(float(reward) + reward_offset)
+        if terminated:
+            break
+        window[:-1] = window[1:]
+        window[-1] = obs
+        action = policy(window)
+    return discounted_return(np.array(rewards), gamma)
+
+
+@dataclass(frozen=True)
+class QErrorConfig:
+    """When and how much the true-Q error is measured (defaults: the paper's)."""
+
+    estimate_every: int = 1_000
+    """Estimated Q over buffer pairs every this many steps."""
+    estimate_pairs: int = 10_000
+    """Buffer (s, a) pairs per estimate."""
+    true_every: int = 10_000
+    """True Q every this many steps."""
+    states: int = 1_000
+    """Restored states per true-Q measurement (the reservoir's capacity)."""
+    horizon: int = 500
+    """Steps per true-Q rollout at most."""
+    window_steps: int = 50_000
+    """The run's figure averages the measurements in its last this many steps."""
+
+
+def normalised_error(estimate: float, true: float) -> float:
+    """(estimate − true) / |true| (NaN when the true Q is 0)."""
+    return (estimate - true) / abs(true) if true != 0 else float("nan")
+
+
+def last_window_mean_abs(
+    steps: np.ndarray, errors: np.ndarray, last_step: int, window: int
+) -> float:
+    """Mean |error| of the measurements taken after ``last_step − window``."""
+    steps, errors = np.asarray(steps), np.asarray(errors, float)
+    keep = steps > last_step - window
+    return float(np.mean(np.abs(errors[keep]))) if keep.any() else float("nan")

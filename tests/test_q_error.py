@@ -1,0 +1,149 @@
+"""True-Q error: the rollout against closed forms, the reservoir's uniformity, exact restores
+on both simulators, and `run --q-error` end to end."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from bipedbench.analysis.q_error import (
+    StateReservoir,
+    StoredState,
+    discounted_return,
+    last_window_mean_abs,
+    normalised_error,
+    true_q,
+)
+from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
+from tests.conftest import BACKEND_NAMES
+
+GAMMA = 0.99
+
+
+class Countdown:
+    """Reward 1 per step; terminates when its counter reaches 0; state = the counter."""
+
+    def __init__(self, counter: int) -> None:
+        self.counter = counter
+
+    def snapshot(self) -> int:
+        return self.counter
+
+    def restore(self, snapshot: int) -> None:
+        self.counter = snapshot
+
+    def step(self, action):
+        self.counter -= 1
+        return np.zeros(1, np.float32), 1.0, self.counter <= 0, False, {}
+
+
+def test_true_q_matches_the_closed_form():
+    env = Countdown(0)
+    state = StoredState(snapshot=30, action=np.zeros(1), window=np.zeros((2, 1)))
+    policy = lambda window: np.zeros(1)  # noqa: E731
+    # Terminates after 30 steps: Σ_{k<30} γ^k = (1 − γ^30) / (1 − γ).
+    assert true_q(env, state, policy, GAMMA, horizon=500) == pytest.approx(
+        (1 - GAMMA**30) / (1 - GAMMA)
+    )
+    # Cut by the horizon first.
+    assert true_q(env, state, policy, GAMMA, horizon=10) == pytest.approx(
+        (1 - GAMMA**10) / (1 - GAMMA)
+    )
+    # The offset is paid on every step: (1 − 0.5) Σ γ^k.
+    assert true_q(env, state, policy, GAMMA, 500, reward_offset=-0.5) == pytest.approx(
+        0.5 * (1 - GAMMA**30) / (1 - GAMMA)
+    )
+    assert env.counter == 0, "the rollout ran from the restored state"
+    assert discounted_return(np.array([1.0, 2.0, 4.0]), 0.5) == pytest.approx(3.0)
+    assert normalised_error(12.0, 10.0) == pytest.approx(0.2)
+    assert normalised_error(8.0, -10.0) == pytest.approx(1.8)
+    assert last_window_mean_abs([10, 20, 30], [0.5, -0.1, 0.3], 30, 15) == pytest.approx(0.2)
+
+
+def test_the_reservoir_is_a_uniform_sample():
+    """Every one of 50 offered items ends in a 10-slot reservoir with probability 1/5."""
+    counts = np.zeros(50)
+    rng = np.random.default_rng(0)
+    trials = 4000
+    for _ in range(trials):
+        reservoir = StateReservoir(10, rng)
+        for i in range(50):
+            slot = reservoir.offer()
+            if slot is not None:
+                reservoir.put(slot, StoredState(i, np.zeros(1), np.zeros((1, 1))))
+        for s in reservoir.states():
+            counts[s.snapshot] += 1
+    expected = trials * 10 / 50
+    # Binomial SD ≈ √(800 · 0.8) ≈ 25: all within 5 SD.
+    assert np.abs(counts - expected).max() < 5 * np.sqrt(expected * 0.8), counts
+    with pytest.raises(ValueError, match="capacity"):
+        StateReservoir(0, rng)
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_restored_states_replay_the_transition_exactly(backend):
+    """A stored state, restored after the env has moved on, takes its action to the same
+    observation and reward as the first time: the true Q starts from the real state."""
+    env = gym.make(f"bipedbench/Walker2d-{backend}-v1").unwrapped
+    env.reset(seed=0)
+    rng = np.random.default_rng(1)
+    for _ in range(12):  # into contact
+        env.step(rng.uniform(-0.5, 0.5, 6))
+    action = rng.uniform(-1, 1, 6)
+    snap = env.snapshot()
+    obs, reward, *_ = env.step(action)
+    for _ in range(20):
+        env.step(rng.uniform(-1, 1, 6))
+    env.restore(snap)
+    obs2, reward2, *_ = env.step(action)
+    np.testing.assert_array_equal(obs, obs2)
+    assert reward == reward2
+    env.close()
+
+
+def _config(**train) -> RunConfig:
+    settings = dict(steps=1000, start_steps=500, eval_every=1000, eval_episodes=1, seed=0)
+    settings |= dict(q_error=True, q_error_every=500, q_error_states=20, q_error_horizon=50)
+    settings |= train
+    return RunConfig(
+        "td3",
+        {"hidden_sizes": [16, 16]},
+        TrainConfig(**settings),
+        EnvConfig("mujoco", "walker2d", None),
+        "paper_rd",
+    )
+
+
+def test_run_with_q_error_writes_q_error_csv_and_the_summary(tmp_path):
+    trainer = Trainer(_config(), threads=1)
+    trainer.start(tmp_path / "run")
+    evaluations = trainer.run(progress=False)
+    with (tmp_path / "run" / "q_error.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    # every 50 steps once the buffer holds a batch (100 transitions)
+    assert [int(r["step"]) for r in rows] == list(range(100, 1001, 50))
+    measured = [r for r in rows if r["true_q"]]
+    assert [int(r["step"]) for r in measured] == [500, 1000]
+    assert all(int(r["states"]) == 20 for r in measured)
+    for r in measured:
+        err = normalised_error(float(r["estimated_q_states"]), float(r["true_q"]))
+        assert float(r["normalised_error"]) == pytest.approx(err)
+    summary = json.loads((tmp_path / "run" / "summary.json").read_text())
+    expected = np.mean([abs(float(r["normalised_error"])) for r in measured])
+    assert summary["q_error_last_50k"] == pytest.approx(expected)
+    # Measuring changes nothing about the run itself.
+    plain = Trainer(_config(q_error=False), threads=1)
+    plain.start(tmp_path / "plain")
+    assert plain.run(progress=False)[0]["mean_return"] == evaluations[0]["mean_return"]
+
+
+def test_q_error_refuses_what_it_cannot_measure():
+    with pytest.raises(ValueError, match="gait terms, which a restored state cannot replay"):
+        Trainer(RunConfig(**{**vars(_config()), "reward": "paper"}), threads=1)
+    pendulum = RunConfig(**{**vars(_config()), "env": EnvConfig(None, None, "Pendulum-v1")})
+    with pytest.raises(ValueError, match="cannot restore states"):
+        Trainer(pendulum, threads=1)
