@@ -591,6 +591,13 @@ def reproduce_paper(
     similarity_episodes: Annotated[
         int, typer.Option(min=1, help="Episodes per run for the gait-similarity table.")
     ] = 10,
+    q_error: Annotated[
+        bool,
+        typer.Option(
+            help="Also the paper's Q-value-error runs (ATD3, ATD3_RNN on r^d − 0.5; methods "
+            "atd3_rd, atd3_rnn_rd) and --q-error on every r^d − 0.5 run."
+        ),
+    ] = False,
 ) -> None:
     """Run the paper's table (TD3 + r^d, TD3/ATD3/ATD3_RNN + r^d + r̂^g) at its budget, resumably
     (finished runs are skipped, killed ones resumed), then write ROOT/report/report.md."""
@@ -610,6 +617,7 @@ def reproduce_paper(
             methods.split(",") if methods else None,
             steps,
             shlex.split(run_args),
+            q_error,
         )
         codes = execute(specs, jobs or max(1, len(os.sched_getaffinity(0))), typer.echo)
     except (ValueError, OSError) as exc:

@@ -29,6 +29,14 @@ METHODS: dict[str, PaperMethod] = {
     "atd3_rnn_gait": PaperMethod("atd3_rnn", "paper", "ATD3_RNN + r^d + r̂^g"),
 }
 
+#: The paper's Q-value-error runs: the three agents trained on r^d − 0.5 (TD3's is td3_rd).
+Q_ERROR_METHODS: dict[str, PaperMethod] = {
+    "td3_rd": METHODS["td3_rd"],
+    "atd3_rd": PaperMethod("atd3", "paper_rd", "ATD3 + r^d"),
+    "atd3_rnn_rd": PaperMethod("atd3_rnn", "paper_rd", "ATD3_RNN + r^d"),
+}
+ALL_METHODS: dict[str, PaperMethod] = {**METHODS, **Q_ERROR_METHODS}
+
 #: robot → method → (mean, SD) of the highest test reward over 5 seeds.
 REWARD_TABLE: dict[str, dict[str, tuple[float, float]]] = {
     "walker2d": {
@@ -60,7 +68,7 @@ BUDGET: dict[str, int] = {"walker2d": 300_000, "atlas": 1_000_000}
 
 def method_of(agent: str, reward: str) -> str | None:
     """The paper method that ``agent`` trained on ``reward`` is, or ``None``."""
-    for name, m in METHODS.items():
+    for name, m in ALL_METHODS.items():
         if m.agent == agent and m.reward == reward:
             return name
     return None

@@ -296,6 +296,10 @@ def write_report(
         "",
         "Learning curves: EMA 0.8 of the test reward, mean ± SD over seeds.",
     ]
+    q_runs = [r for r in runs if (r.path / "q_error.csv").is_file()]
+    if q_runs:
+        plot_q_values(q_runs, out / "q_values.png")
+        parts += ["", "## Q-value error", "", _q_error_md(q_runs), "", "![Q values](q_values.png)"]
     if similarity:
         parts += ["", "## Gait similarity to humans", "", _similarity_md(runs, similarity, robot)]
     parts += ["", "## Runs", ""]
@@ -330,5 +334,68 @@ def _similarity_md(runs: list[RunRecord], similarity: dict[str, dict], robot: st
             f"| {method_label(run.agent, run.reward)} | {run.seed} | {data['score']:.3f} "
             f"| {cosines} | {dtw} | {data['cadence_steps_per_min']:.1f} "
             f"| {data['speed_m_per_s']:.2f} | {ref_text} |"
+        )
+    return "\n".join(lines)
+
+
+def _q_rows(run: RunRecord) -> list[dict[str, str]]:
+    with (run.path / "q_error.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def plot_q_values(runs: list[RunRecord], path: str | Path) -> Path:
+    """Estimated Q (buffer pairs, line) and true Q (restored states, dots) of each run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for run in runs:
+        rows = _q_rows(run)
+        label = f"{method_label(run.agent, run.reward)} s{run.seed}"
+        line = ax.plot(
+            [int(r["step"]) for r in rows],
+            [float(r["estimated_q"]) for r in rows],
+            label=f"{label}: estimated",
+        )
+        true = [r for r in rows if r.get("true_q")]
+        ax.plot(
+            [int(r["step"]) for r in true],
+            [float(r["true_q"]) for r in true],
+            "o",
+            color=line[0].get_color(),
+            label=f"{label}: true",
+        )
+    ax.set_xlabel("environment steps")
+    ax.set_ylabel("Q (training reward)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def _q_error_md(runs: list[RunRecord]) -> str:
+    from bipedbench.analysis.q_error import QErrorConfig, last_window_mean_abs
+
+    lines = [
+        "| method | seed | measurements | mean \\|normalised error\\|, last 50k steps | paper |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for run in runs:
+        rows = [r for r in _q_rows(run) if r.get("normalised_error")]
+        err = last_window_mean_abs(
+            np.array([int(r["step"]) for r in rows]),
+            np.array([float(r["normalised_error"]) for r in rows]),
+            int(run.steps[-1]),
+            QErrorConfig().window_steps,
+        )
+        ref = paper.Q_ERROR_PERCENT.get(run.agent) if run.reward == "paper_rd" else None
+        lines.append(
+            f"| {method_label(run.agent, run.reward)} | {run.seed} | {len(rows)} "
+            f"| {100 * err:.2f} % | {'—' if ref is None else f'{ref:.2f} %'} |"
         )
     return "\n".join(lines)

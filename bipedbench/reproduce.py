@@ -51,23 +51,29 @@ def paper_specs(
     methods: list[str] | None = None,
     steps: int | None = None,
     run_args: list[str] | None = None,
+    q_error: bool = False,
 ) -> list[RunSpec]:
-    """The runs of the paper's table; unknown methods raise ``ValueError``."""
-    methods = methods or list(paper.METHODS)
-    unknown = [m for m in methods if m not in paper.METHODS]
+    """The runs of the paper's table; with ``q_error`` also its Q-value-error runs (ATD3 and
+    ATD3_RNN on r^d − 0.5), every r^d − 0.5 run measuring ``--q-error``. Unknown methods
+    raise ``ValueError``."""
+    default = [*paper.METHODS, *(m for m in paper.Q_ERROR_METHODS if m not in paper.METHODS)]
+    methods = methods or (default if q_error else list(paper.METHODS))
+    unknown = [m for m in methods if m not in paper.ALL_METHODS]
     if unknown:
-        known = ", ".join(paper.METHODS)
+        known = ", ".join(paper.ALL_METHODS)
         raise ValueError(f"unknown method(s) {unknown}; the paper's are: {known}")
     if not seeds or any(s < 0 for s in seeds):
         raise ValueError(f"seeds must be non-negative integers, got {seeds}")
     steps = steps or paper.BUDGET.get(robot, paper.BUDGET["walker2d"])
     out = []
     for name in methods:
-        m = paper.METHODS[name]
+        m = paper.ALL_METHODS[name]
         for seed in seeds:
             run_dir = root / name / f"s{seed}"
             args = ("--backend", backend, "--robot", robot, "--agent", m.agent)
             args += ("--reward", m.reward, "--seed", str(seed), "--steps", str(steps))
+            if q_error and m.reward == "paper_rd":
+                args += ("--q-error",)
             out.append(RunSpec(name, seed, run_dir, (*args, *(run_args or ())), steps))
     return out
 

@@ -135,6 +135,12 @@ def test_run_with_q_error_writes_q_error_csv_and_the_summary(tmp_path):
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     expected = np.mean([abs(float(r["normalised_error"])) for r in measured])
     assert summary["q_error_last_50k"] == pytest.approx(expected)
+    from bipedbench.report import write_report
+
+    report = write_report([tmp_path / "run"], tmp_path / "report").read_text()
+    assert "## Q-value error" in report and "| TD3 + r^d | 0 | 2 |" in report
+    assert f"{100 * expected:.2f} % | 19.86 % |" in report
+    assert (tmp_path / "report" / "q_values.png").is_file()
     # Measuring changes nothing about the run itself.
     plain = Trainer(_config(q_error=False), threads=1)
     plain.start(tmp_path / "plain")

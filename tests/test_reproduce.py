@@ -45,6 +45,9 @@ def test_the_paper_table_is_four_methods_at_the_paper_budget(tmp_path):
         "--steps": "300000",
     }
     assert paper_specs(tmp_path, "atlas", "mujoco", [0])[0].steps == 1_000_000
+    with_q = paper_specs(tmp_path, "walker2d", "pybullet", [0], q_error=True)
+    assert [s.method for s in with_q] == [*(s.method for s in specs[::2]), "atd3_rd", "atd3_rnn_rd"]
+    assert [("--q-error" in s.args) for s in with_q] == [True, False, False, False, True, True]
     assert specs[3].run_dir == tmp_path / "td3_gait" / "s1"
 
 
