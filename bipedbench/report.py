@@ -15,13 +15,28 @@ from bipedbench import paper
 from bipedbench.analysis.gait_similarity import JOINTS, POINTS, GaitSimilarity, resample
 
 
-def plot_gait_curves(result: GaitSimilarity, path: str | Path, title: str = "") -> Path:
-    """The robot's mean right-leg joint curves (± SD over gaits) against the human mean ± SD
-    band, one panel per joint, both offset-removed (the curves the similarity compares)."""
+def _pyplot():
+    """matplotlib's pyplot on the Agg backend (files only, no display needed)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig, path: str | Path) -> Path:
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    _pyplot().close(fig)
+    return path
+
+
+def plot_gait_curves(result: GaitSimilarity, path: str | Path, title: str = "") -> Path:
+    """The robot's mean right-leg joint curves (± SD over gaits) against the human mean ± SD
+    band, one panel per joint, both offset-removed (the curves the similarity compares)."""
+    plt = _pyplot()
 
     phase = np.linspace(0.0, 100.0, POINTS)
     human = resample(result.human.mean, POINTS)
@@ -50,11 +65,7 @@ def plot_gait_curves(result: GaitSimilarity, path: str | Path, title: str = "") 
         ax.set_ylabel("angle − initial (deg)")
     axes[0].legend(fontsize=8, loc="best")
     fig.suptitle(title or f"gait similarity {result.score:.2f}")
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 # --- runs: learning curves and the reward table ------------------------------------------
@@ -148,10 +159,7 @@ def plot_learning_curves(
     groups: dict[tuple[str, str, str], list[RunRecord]], path: str | Path
 ) -> Path:
     """EMA-0.8 test reward of each run, mean ± SD over a method's seeds, one panel per env."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     envs = sorted({env for env, _, _ in groups})
     fig, axes = plt.subplots(1, len(envs), figsize=(7 * len(envs), 4.2), squeeze=False)
@@ -170,11 +178,7 @@ def plot_learning_curves(
         ax.set_ylabel("test reward Σ r^d (EMA 0.8)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 @dataclass
@@ -345,10 +349,7 @@ def _q_rows(run: RunRecord) -> list[dict[str, str]]:
 
 def plot_q_values(runs: list[RunRecord], path: str | Path) -> Path:
     """Estimated Q (buffer pairs, line) and true Q (restored states, dots) of each run."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _pyplot()
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for run in runs:
@@ -371,11 +372,7 @@ def plot_q_values(runs: list[RunRecord], path: str | Path) -> Path:
     ax.set_ylabel("Q (training reward)")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _q_error_md(runs: list[RunRecord]) -> str:
