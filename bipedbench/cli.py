@@ -361,6 +361,7 @@ def run(
             stamp = time.strftime("%Y%m%d-%H%M%S")
             run_dir = out or Path("runs") / f"{agent}-{env_config.tag()}-s{seed}-{stamp}"
             trainer.start(run_dir)
+            typer.echo(f"Run directory: {run_dir} (config.json, evaluations.csv, train.csv)")
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
 

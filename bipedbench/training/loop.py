@@ -360,6 +360,9 @@ class Trainer:
         if self.run_dir is None:
             raise RuntimeError("call start(run_dir) or resume(run_dir) before run()")
         self._t0 = time.perf_counter() - self.state.elapsed
+        # Without a live bar (disabled, or output to a file), one line per evaluation.
+        progress = progress and sys.stdout.isatty()
+        self._log_lines = not progress
         with _progress_bar(progress, self.config.train.steps, self.state.step) as bar:
             self._bar = bar
             while self.state.step < self.config.train.steps:
@@ -557,6 +560,14 @@ class Trainer:
             if cfg.log_rerun and self.run_dir is not None:
                 self._log_rerun(st.step)
         self._bar(st.step, st.last_eval)
+        if getattr(self, "_log_lines", False):
+            walks = f", {result.walks_text()}" if result.verdicts else ""
+            print(
+                f"step {st.step:,}/{cfg.steps:,}: return {result.mean_return:.1f} ± "
+                f"{result.std_return:.1f}, length {result.mean_length:.0f}{walks}; best "
+                f"{st.best_return:.1f} at step {st.best_step:,}; {self._wall_time() / 60:.1f} min",
+                flush=True,
+            )
 
     def _log_rerun(self, step: int) -> None:
         """One rerun recording of the best policy's first evaluation episode."""
