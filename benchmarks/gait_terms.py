@@ -13,7 +13,7 @@ from pathlib import Path
 
 from bipedbench.backends import BACKENDS
 from bipedbench.rollout import gait_analysis, load_policy, make_env, run_rollout
-from bipedbench.training.loop import read_run_config
+from bipedbench.training.runs import read_run_config
 
 
 def main() -> None:

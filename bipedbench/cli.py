@@ -123,16 +123,10 @@ def parse_agent_flags(args: list[str], agent: str) -> dict[str, str]:
 
 
 def _run_env(path: str | None) -> EnvConfig | None:
-    """The env a run directory trained on (robot envs only), or ``None``."""
-    if path is None or not (Path(path) / "config.json").is_file():
-        return None
-    from bipedbench.training.loop import read_run_config
+    """The robot env a run directory trained on, or ``None``."""
+    from bipedbench.training.runs import run_env
 
-    try:
-        env = read_run_config(Path(path)).env
-    except ValueError:
-        return None  # load_policy reports what is wrong with the run
-    return None if env.env else env
+    return None if path is None else run_env(Path(path))
 
 
 def parse_env_kwargs(text: str | None) -> dict[str, Any]:
@@ -400,8 +394,8 @@ def eval_(
 ) -> None:
     """Re-evaluate a saved policy (deterministic, test reward r^d), e.g. on the other backend."""
     from bipedbench.training.environment import gym_id, make_env
-    from bipedbench.training.evaluation import evaluate, restore_agent
-    from bipedbench.training.loop import read_run_config
+    from bipedbench.training.evaluation import evaluate
+    from bipedbench.training.runs import read_run_config, restore_agent
 
     try:
         _set_threads(threads)

@@ -94,7 +94,8 @@ def load_policy(path: str | Path, env: gym.Env, which: str = "best") -> Policy:
     Raises ``FileNotFoundError`` for a missing path, ``ValueError`` for a directory that
     is not a usable run (its messages name the problem).
     """
-    from bipedbench.training.evaluation import AgentPolicy, restore_agent
+    from bipedbench.training.evaluation import AgentPolicy
+    from bipedbench.training.runs import restore_agent
 
     p = Path(path)
     if not p.exists():

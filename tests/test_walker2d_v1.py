@@ -184,7 +184,7 @@ def test_run_records_the_env_version_and_kwargs(tmp_path):
     from typer.testing import CliRunner
 
     from bipedbench.cli import app
-    from bipedbench.training.loop import read_run_config
+    from bipedbench.training.runs import read_run_config
 
     out = tmp_path / "run"
     args = ["run", "--backend", "mujoco", "--agent", "td3", "--hidden-sizes", "8,8"]

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -90,34 +89,6 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, seed: int) -> EvalResult
         if tracked:
             verdicts.append(walk_verdict(x_start, info["x_position"], np.array(right)))
     return EvalResult(returns, lengths, verdicts if len(verdicts) == episodes else None)
-
-
-def restore_agent(
-    run_dir: Path, env: gym.Env, which: str = "best", device: str = "cpu"
-) -> tuple[Agent, int]:
-    """The agent of a run directory with its ``best`` or ``last`` policy, sized for ``env``.
-
-    Returns the agent and the training step the policy comes from. A policy that does not
-    fit ``env`` (other observation or action size) raises ``ConfigError``.
-    """
-    from bipedbench.agents import get_agent
-    from bipedbench.training.config import ConfigError, from_dict
-    from bipedbench.training.loop import load_policy, read_run_config, resolve_device
-
-    config = read_run_config(run_dir)
-    agent_cls = get_agent(config.agent)
-    agent_config = from_dict(agent_cls.config_class, config.agent_config, "agent_config")
-    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
-    agent = agent_cls(obs_dim, act_dim, agent_config, resolve_device(device))
-    state, step = load_policy(run_dir, which)
-    try:
-        agent.load_state_dict(state)
-    except (KeyError, RuntimeError, ValueError) as exc:
-        raise ConfigError(
-            f"the saved policy does not fit {env.spec.id if env.spec else env} "
-            f"(obs {obs_dim}, act {act_dim}): {exc}"
-        ) from None
-    return agent, step
 
 
 class AgentPolicy:

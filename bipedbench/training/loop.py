@@ -45,7 +45,6 @@ from bipedbench.training.checkpoint import (
     CheckpointError,
     CsvLog,
     load_checkpoint,
-    load_tensors,
     read_json,
     save_checkpoint,
     save_tensors,
@@ -62,6 +61,12 @@ from bipedbench.training.environment import (
 )
 from bipedbench.training.evaluation import evaluate
 from bipedbench.training.rewards import make_reward_shaper
+from bipedbench.training.runs import (  # noqa: F401  (read_run_config: this module's API too)
+    RunDirError,
+    load_policy,
+    read_run_config,
+    resolve_device,
+)
 from bipedbench.training.threads import (
     ThreadTuner,
     candidate_counts,
@@ -109,23 +114,6 @@ TRAIN_COLUMNS = [
 ]
 
 
-class RunDirError(ValueError):
-    """The run directory cannot be used (exists already, or is not a run directory)."""
-
-
-def resolve_device(name: str) -> torch.device:
-    """``auto`` → cuda when available, else cpu; other names must be usable devices."""
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    try:
-        device = torch.device(name)
-    except RuntimeError as exc:
-        raise ConfigError(f"invalid device {name!r}: {exc}") from None
-    if device.type == "cuda" and not torch.cuda.is_available():
-        raise ConfigError(f"device {name!r} requested but CUDA is not available")
-    return device
-
-
 def environment_info() -> dict[str, Any]:
     """Package versions and the git commit of the source tree (if it is a git checkout)."""
     versions = {"python": platform.python_version()}
@@ -149,20 +137,6 @@ def environment_info() -> dict[str, Any]:
             if dirty.stdout.strip():
                 commit += "-dirty"
     return {"versions": versions, "git_commit": commit}
-
-
-def read_run_config(run_dir: Path) -> RunConfig:
-    """The :class:`RunConfig` saved in ``run_dir/config.json``."""
-    path = run_dir / "config.json"
-    if not path.is_file():
-        raise RunDirError(f"{run_dir} is not a bipedbench run directory (no config.json)")
-    data = read_json(path)
-    if not isinstance(data, dict) or "run" not in data:
-        raise ConfigError(f"{path}: malformed config (no 'run' section)")
-    try:
-        return RunConfig.from_dict(data["run"])
-    except ConfigError as exc:
-        raise ConfigError(f"{path}: {exc}") from None
 
 
 @dataclass
@@ -593,17 +567,6 @@ def save_best_policy(
     write_json(
         run_dir / "best_policy.json", {"agent": agent_name, "step": step, "mean_return": ret}
     )
-
-
-def load_policy(run_dir: Path, which: str) -> tuple[dict[str, Any], int]:
-    """Agent state of the ``best`` policy or the ``last`` checkpoint, and its step."""
-    if which == "best":
-        info = read_json(run_dir / "best_policy.json")
-        return load_tensors(run_dir / "best_policy.pt")["agent"], int(info["step"])
-    if which == "last":
-        tensors, meta = load_checkpoint(run_dir)
-        return tensors["agent"], int(meta["step"])
-    raise ValueError(f"policy must be 'best' or 'last', got {which!r}")
 
 
 def _add_terms(

@@ -1,0 +1,97 @@
+"""A run directory on disk: its config, its environment, its saved policies.
+
+The one place that reads runs back — ``bipedbench eval``, ``rollout``, ``analyze``,
+``report`` and the training loop's resume all come here — and it imports nothing above it
+(no training loop, no rollout), so every reader can use it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import torch
+
+from bipedbench.agents import get_agent
+from bipedbench.agents.common import Agent
+from bipedbench.training.checkpoint import load_checkpoint, load_tensors, read_json
+from bipedbench.training.config import ConfigError, EnvConfig, RunConfig, from_dict
+
+
+class RunDirError(ValueError):
+    """The run directory cannot be used (exists already, or is not a run directory)."""
+
+
+def read_run_config(run_dir: Path) -> RunConfig:
+    """The :class:`RunConfig` saved in ``run_dir/config.json``."""
+    path = run_dir / "config.json"
+    if not path.is_file():
+        raise RunDirError(f"{run_dir} is not a bipedbench run directory (no config.json)")
+    data = read_json(path)
+    if not isinstance(data, dict) or "run" not in data:
+        raise ConfigError(f"{path}: malformed config (no 'run' section)")
+    try:
+        return RunConfig.from_dict(data["run"])
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def run_env(run_dir: Path) -> EnvConfig | None:
+    """The robot env a run trained on (version and env kwargs included); ``None`` for a
+    ``--env`` run or a directory that is not a readable run."""
+    if not (Path(run_dir) / "config.json").is_file():
+        return None
+    try:
+        env = read_run_config(Path(run_dir)).env
+    except ValueError:
+        return None
+    return None if env.env else env
+
+
+def resolve_device(name: str) -> torch.device:
+    """``auto`` → cuda when available, else cpu; other names must be usable devices."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    try:
+        device = torch.device(name)
+    except RuntimeError as exc:
+        raise ConfigError(f"invalid device {name!r}: {exc}") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ConfigError(f"device {name!r} requested but CUDA is not available")
+    return device
+
+
+def load_policy(run_dir: Path, which: str) -> tuple[dict[str, Any], int]:
+    """Agent state of the ``best`` policy or the ``last`` checkpoint, and its step."""
+    if which == "best":
+        info = read_json(run_dir / "best_policy.json")
+        return load_tensors(run_dir / "best_policy.pt")["agent"], int(info["step"])
+    if which == "last":
+        tensors, meta = load_checkpoint(run_dir)
+        return tensors["agent"], int(meta["step"])
+    raise ValueError(f"policy must be 'best' or 'last', got {which!r}")
+
+
+def restore_agent(
+    run_dir: Path, env: gym.Env, which: str = "best", device: str = "cpu"
+) -> tuple[Agent, int]:
+    """The agent of a run directory with its ``best`` or ``last`` policy, sized for ``env``.
+
+    Returns the agent and the training step the policy comes from. A policy that does not
+    fit ``env`` (other observation or action size) raises ``ConfigError``.
+    """
+    config = read_run_config(run_dir)
+    agent_cls = get_agent(config.agent)
+    agent_config = from_dict(agent_cls.config_class, config.agent_config, "agent_config")
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    agent = agent_cls(obs_dim, act_dim, agent_config, resolve_device(device))
+    state, step = load_policy(run_dir, which)
+    try:
+        agent.load_state_dict(state)
+    except (KeyError, RuntimeError, ValueError) as exc:
+        raise ConfigError(
+            f"the saved policy does not fit {env.spec.id if env.spec else env} "
+            f"(obs {obs_dim}, act {act_dim}): {exc}"
+        ) from None
+    return agent, step
