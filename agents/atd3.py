@@ -21,6 +21,7 @@ from bipedbench.agents.common import (
     Batch,
     MLPActor,
     MLPCritic,
+    check_hyperparameters,
     frozen,
     load_modules_state,
     make_adam,
@@ -54,6 +55,9 @@ class ATD3Config:
     """Weight β of the adversarial term −β·MSE(Q1, Q2) (the paper keeps β in [0, 0.5))."""
     hidden_sizes: tuple[int, ...] = (400, 300)
     """Hidden layer sizes of the actor and of each critic."""
+
+    def __post_init__(self) -> None:
+        check_hyperparameters(self)
 
 
 def atd3_critic_loss(

@@ -27,6 +27,7 @@ from torch import nn
 from bipedbench.agents.atd3 import atd3_update
 from bipedbench.agents.common import (
     Batch,
+    check_hyperparameters,
     load_modules_state,
     make_adam,
     modules_state,
@@ -66,6 +67,9 @@ class ATD3RNNConfig:
     """Size of each critic's action embedding ReLU(Linear(act → critic_action))."""
     critic_hidden: int = 300
     """Size of each critic's dense layer after the concatenation."""
+
+    def __post_init__(self) -> None:
+        check_hyperparameters(self)
 
 
 def gru_last(gru: nn.GRU, obs: torch.Tensor) -> torch.Tensor:

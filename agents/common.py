@@ -7,6 +7,7 @@ losses and update) stays in its file.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, runtime_checkable
@@ -69,6 +70,37 @@ class Agent(Protocol):
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restores what :meth:`state_dict` returned."""
         ...
+
+
+def check_hyperparameters(config: Any) -> None:
+    """Raises ``ValueError`` naming the field (and its ``bipedbench run`` flag) for a value
+    outside its domain, by the built-in agents' field names: ``*_lr`` > 0, ``gamma`` in
+    [0, 1), ``tau`` in (0, 1], ``policy_noise``/``noise_clip`` ≥ 0, ``beta`` in [0, 0.5),
+    and every size or count (``policy_delay``, ``window``, ``hidden_sizes``, ``*_gru``,
+    ``*_hidden``, ``*_action``) ≥ 1."""
+
+    def fail(name: str, rule: str, value: Any) -> None:
+        flag = "--" + name.replace("_", "-")
+        raise ValueError(f"{type(config).__name__}.{name} ({flag}) must be {rule}, got {value}")
+
+    for f in dataclasses.fields(config):
+        name, value = f.name, getattr(config, f.name)
+        if name.endswith("_lr") and not value > 0:
+            fail(name, "> 0", value)
+        elif name == "gamma" and not 0 <= value < 1:
+            fail(name, "in [0, 1)", value)
+        elif name == "tau" and not 0 < value <= 1:
+            fail(name, "in (0, 1]", value)
+        elif name in ("policy_noise", "noise_clip") and not value >= 0:
+            fail(name, "≥ 0", value)
+        elif name == "beta" and not 0 <= value < 0.5:
+            fail(name, "in [0, 0.5)", value)
+        elif name == "hidden_sizes" and (not value or any(v < 1 for v in value)):
+            fail(name, "one or more sizes ≥ 1", ",".join(map(str, value)))
+        elif (
+            name in ("policy_delay", "window") or name.endswith(("_gru", "_hidden", "_action"))
+        ) and not value >= 1:
+            fail(name, "≥ 1", value)
 
 
 def mlp(sizes: Sequence[int], out_act: nn.Module | None = None) -> nn.Sequential:

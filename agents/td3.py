@@ -21,6 +21,7 @@ from bipedbench.agents.common import (
     Batch,
     MLPActor,
     MLPCritic,
+    check_hyperparameters,
     frozen,
     load_modules_state,
     make_adam,
@@ -51,6 +52,9 @@ class TD3Config:
     """Actor and target updates happen every ``policy_delay`` critic updates."""
     hidden_sizes: tuple[int, ...] = (400, 300)
     """Hidden layer sizes of the actor and of each critic."""
+
+    def __post_init__(self) -> None:
+        check_hyperparameters(self)
 
 
 def td3_target(

@@ -352,6 +352,13 @@ def run(
                 flush_denormal=flush_denormal,
             )
             trainer = Trainer(config, threads_arg)
+            resolved = trainer.config.train
+            if resolved.steps <= resolved.start_steps:
+                typer.echo(
+                    f"warning: --steps {resolved.steps} ≤ --start-steps {resolved.start_steps}: "
+                    "random actions only, the agent is never updated",
+                    err=True,
+                )
             stamp = time.strftime("%Y%m%d-%H%M%S")
             run_dir = out or Path("runs") / f"{agent}-{env_config.tag()}-s{seed}-{stamp}"
             trainer.start(run_dir)
@@ -387,7 +394,7 @@ def eval_(
     policy: Annotated[str, typer.Option(help="best (best_policy.pt) or last (checkpoint).")] = (
         "best"
     ),
-    seed: Annotated[int | None, typer.Option(help="Seed (default: the run's).")] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="Seed (default: the run's).")] = None,
     device: Annotated[str, typer.Option(help="auto, cpu, cuda[:N].")] = "auto",
     as_json: Annotated[bool, typer.Option("--json", help="Print the result as JSON.")] = False,
     threads: Annotated[int | None, typer.Option(help="Torch CPU threads.")] = 1,
@@ -458,7 +465,7 @@ def analyze(
         typer.Option(help="Human gait CSV (default: the packaged Schwartz 2008 reference)."),
     ] = None,
     speed: Annotated[str, typer.Option(help="Speed band of the reference.")] = "Free",
-    seed: Annotated[int, typer.Option(help="Episode i resets with seed + i.")] = 0,
+    seed: Annotated[int, typer.Option(min=0, help="Episode i resets with seed + i.")] = 0,
     out: Annotated[
         Path | None, typer.Option(help="Output directory (default: RUN_DIR/analysis).")
     ] = None,

@@ -144,7 +144,7 @@ BAD_RUNS = [
     ([*PENDULUM, "--beta", "0.1"], "no such option: --beta"),
     ([*PENDULUM, "--stepz", "10"], "no such option: --stepz"),
     ([*PENDULUM, "--tau"], "option --tau needs a value"),
-    (["--env", "Pendulum-v1", "--agent", "atd3", "--beta", "0.7"], "beta must be in [0, 0.5)"),
+    (["--env", "Pendulum-v1", "--agent", "atd3", "--beta", "0.7"], "(--beta) must be in [0, 0.5)"),
     (["--env", "CartPole-v1", "--agent", "td3"], "action space must be a 1-D Box"),
     (["--env", "NoSuchEnv-v0"], "cannot create environment 'NoSuchEnv-v0'"),
     (["--env", "Pendulum-v1", "--backend", "mujoco"], "--env replaces --backend/--robot"),

@@ -201,6 +201,10 @@ def test_run_records_the_env_version_and_kwargs(tmp_path):
     # A config.json written before env versions existed names no version: that was v0.
     del config["run"]["env"]["version"], config["run"]["env"]["env_kwargs"]
     (out / "config.json").write_text(json.dumps(config))
+    with pytest.raises(ValueError, match=r"run.env names .*-v0, but the run trained on .*-v1"):
+        read_run_config(out)  # (this one did train on v1: an edited config is refused)
+    config["gym_id"] = "bipedbench/Walker2d-mujoco-v0"
+    (out / "config.json").write_text(json.dumps(config))
     assert read_run_config(out).env.version == "v0"
     bad = CliRunner().invoke(
         app, [*args, "--env-kwargs", "joint_ranges", "--out", str(tmp_path / "b")]

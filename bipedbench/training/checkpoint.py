@@ -59,10 +59,22 @@ def load_tensors(path: Path) -> dict[str, Any]:
     """Loads a ``.pt`` written by :func:`save_tensors` (tensors and plain values only)."""
     if not path.is_file():
         raise CheckpointError(f"{path} does not exist")
+    if path.stat().st_size == 0:
+        raise CheckpointError(f"{path} is empty (0 bytes): not a bipedbench checkpoint")
     try:
         data = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises many types for truncated/garbled files
-        raise CheckpointError(f"{path} is corrupt or not a bipedbench checkpoint: {exc}") from None
+        # torch's own message suggests weights_only=False, i.e. running the file's code:
+        # bipedbench never does that, so say what is wrong instead.
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "Weights only load failed" in reason:
+            reason = (
+                "it holds something other than tensors and plain values, or is not a torch file"
+            )
+        raise CheckpointError(
+            f"{path} is corrupt or not a bipedbench checkpoint ({reason}); it is never "
+            "unpickled beyond tensors and plain values"
+        ) from None
     if not isinstance(data, dict):
         raise CheckpointError(f"{path} does not hold a dict of tensors")
     return data

@@ -246,7 +246,9 @@ class Trainer:
     # --- run directory ----------------------------------------------------------------
     def start(self, run_dir: Path) -> None:
         """Creates a new run directory (it must not exist or be empty) with config.json."""
-        if run_dir.exists() and (not run_dir.is_dir() or any(run_dir.iterdir())):
+        if run_dir.exists() and not run_dir.is_dir():
+            raise RunDirError(f"{run_dir} is a file, not a directory; choose another --out")
+        if run_dir.exists() and any(run_dir.iterdir()):
             raise RunDirError(
                 f"{run_dir} already exists and is not empty; choose another --out, "
                 f"or continue that run with --resume {run_dir}"
@@ -342,6 +344,13 @@ class Trainer:
             while self.state.step < self.config.train.steps:
                 self._episode()
         st = self.state
+        if st.last_checkpoint < st.step:
+            # The budget ran out inside an episode: checkpoint anyway, so that `--policy
+            # last` is the final policy and `--resume --steps` can extend the run (a
+            # resumed run starts a new episode; this one counts as ended).
+            st.episode += 1
+            st.last_checkpoint, st.elapsed = st.step, self._wall_time()
+            self._save_checkpoint()
         summary = {
             "steps": st.step,
             "best_return": st.best_return,

@@ -32,9 +32,35 @@ def read_run_config(run_dir: Path) -> RunConfig:
     if not isinstance(data, dict) or "run" not in data:
         raise ConfigError(f"{path}: malformed config (no 'run' section)")
     try:
-        return RunConfig.from_dict(data["run"])
-    except ConfigError as exc:
+        config = RunConfig.from_dict(data["run"])
+        check_saved_config(config, data.get("gym_id"))
+    except ValueError as exc:
         raise ConfigError(f"{path}: {exc}") from None
+    return config
+
+
+def check_saved_config(config: RunConfig, gym_id: str | None) -> None:
+    """Validates a config read back as strictly as ``bipedbench run`` does, and that its
+    env is the one the run trained on (``gym_id`` as recorded at the start); raises
+    ``ValueError`` naming the field."""
+    from bipedbench.rewards.spec import parse_reward_spec
+    from bipedbench.training.environment import gym_id as env_gym_id
+
+    config.validate()
+    config.train.validate()
+    if config.reward is not None:
+        parse_reward_spec(config.reward)
+    if not config.env.env:
+        from bipedbench.robots.registry import ROBOTS
+
+        name = env_gym_id(config.env)  # unknown robot, backend or version: ValueError
+        ROBOTS.get(config.env.robot or "").model(config.env.version, **config.env.env_kwargs)
+        if gym_id is not None and name != gym_id:
+            raise ValueError(
+                f"run.env names {name}, but the run trained on {gym_id} (config.json edited?)"
+            )
+    elif gym_id is not None and config.env.env != gym_id:
+        raise ValueError(f"run.env.env is {config.env.env}, but the run trained on {gym_id}")
 
 
 def run_env(run_dir: Path) -> EnvConfig | None:

@@ -1,0 +1,113 @@
+"""The CLI as a user meets it: final checkpoints, budgets that cannot train, bad values named
+by their flag, saved configs checked on resume and eval, unreadable weights."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from bipedbench.cli import app
+
+runner = CliRunner()
+SMALL = ["--agent", "td3", "--hidden-sizes", "8,8", "--eval-episodes", "1", "--threads", "1"]
+
+
+def run(out: Path, *args: str) -> str:
+    result = runner.invoke(app, ["run", "--backend", "mujoco", *SMALL, "--no-progress",
+                                 "--out", str(out), *args])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    return result.output
+
+
+def test_a_run_that_ends_mid_episode_checkpoints_and_can_be_extended(tmp_path):
+    out = tmp_path / "run"
+    run(out, "--steps", "250", "--start-steps", "100", "--eval-every", "250")
+    latest = json.loads((out / "checkpoints" / "latest.json").read_text())
+    assert latest["step"] == 250, "the final policy is checkpointed"
+    result = runner.invoke(app, ["eval", str(out), "--policy", "last", "--episodes", "1"])
+    assert result.exit_code == 0 and "last policy (step 250)" in result.output, result.output
+    result = runner.invoke(app, ["run", "--resume", str(out), "--steps", "500", "--threads", "1",
+                                 "--no-progress"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert json.loads((out / "summary.json").read_text())["steps"] == 500
+
+
+def test_a_budget_that_cannot_train_is_warned_about(tmp_path):
+    output = run(tmp_path / "run", "--steps", "200", "--eval-every", "200")
+    assert "warning: --steps 200 ≤ --start-steps 10000" in output
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--actor-lr", "-1"], "(--actor-lr) must be > 0, got -1"),
+        (["--hidden-sizes", "0"], "(--hidden-sizes) must be one or more sizes ≥ 1"),
+        (["--gamma", "1.5"], "(--gamma) must be in [0, 1)"),
+    ],
+)
+def test_bad_hyper_parameters_name_their_flag(tmp_path, args, message):
+    result = runner.invoke(app, ["run", "--backend", "mujoco", "--agent", "td3", *args,
+                                 "--out", str(tmp_path / "x")])  # fmt: skip
+    assert result.exit_code == 1 and message in result.output, result.output
+    assert not (tmp_path / "x").exists(), "nothing written"
+
+
+def test_out_pointing_at_a_file_says_so(tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    result = runner.invoke(app, ["run", *SMALL, "--out", str(afile)])
+    assert result.exit_code == 1 and "is a file, not a directory" in result.output
+    assert "--resume" not in result.output
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("trained") / "run"
+    run(out, "--steps", "200", "--start-steps", "100", "--eval-every", "200")
+    return out
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda c: c["run"]["env"].update(backend="pybullet"), "but the run trained on"),
+        (lambda c: c["run"].update(matmul_precision="xx"), "matmul_precision must be one of"),
+        (lambda c: c["run"].update(reward="rd+zzz"), "unknown reward term"),
+        (lambda c: c["run"]["train"].update(eval_episodes=0), "eval_episodes must be a positive"),
+        (lambda c: c["run"]["env"].update(robot="hopper"), "unknown robot 'hopper'"),
+    ],
+)
+def test_an_edited_config_is_refused_on_resume_and_eval(trained, tmp_path, edit, message):
+    import shutil
+
+    run_dir = tmp_path / "copy"
+    shutil.copytree(trained, run_dir)
+    config = json.loads((run_dir / "config.json").read_text())
+    edit(config)
+    (run_dir / "config.json").write_text(json.dumps(config))
+    for args in (["run", "--resume", str(run_dir), "--steps", "400"], ["eval", str(run_dir)]):
+        result = runner.invoke(app, args)
+        assert result.exit_code == 1 and message in result.output, (args, result.output)
+
+
+def test_eval_rejects_a_negative_seed(trained):
+    result = runner.invoke(app, ["eval", str(trained), "--seed", "-1"])
+    assert result.exit_code == 2 and "--seed" in result.output
+    assert "greater than or equal to 0" in " ".join(result.output.split())
+
+
+@pytest.mark.parametrize(
+    ("content", "message"), [(b"", "is empty (0 bytes)"), (b"garbage" * 10, "is corrupt or not")]
+)
+def test_unreadable_weights_are_a_clear_error(trained, tmp_path, content, message):
+    import shutil
+
+    run_dir = tmp_path / "copy"
+    shutil.copytree(trained, run_dir)
+    (run_dir / "best_policy.pt").write_bytes(content)
+    result = runner.invoke(app, ["eval", str(run_dir)])
+    assert result.exit_code == 1 and message in result.output, result.output
+    assert "weights_only=False" not in result.output
