@@ -280,7 +280,8 @@ def main() -> None:
     parser.add_argument(
         "--allow-drift",
         action="store_true",
-        help=f"write even if the matmul speed changed by more than {MAX_DRIFT:.0%} in the run",
+        help="write even if the matmul speed changed by more than "
+        f"{MAX_DRIFT * 100:.0f}%% in the run",
     )
     parser.add_argument(
         "--section", default="train_throughput", help="RESULTS.md section name (markers)"

@@ -371,7 +371,8 @@ def run(
     except KeyboardInterrupt:
         raise _fail(
             f"interrupted at step {trainer.state.step}; continue with "
-            f"`bipedbench run --resume {run_dir}`",
+            f"`bipedbench run --resume {run_dir}"
+            + (f" --threads {threads_arg}`" if isinstance(threads_arg, int) else "`"),
             130,
         ) from None
     st = trainer.state

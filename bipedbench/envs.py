@@ -248,6 +248,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         self.action_space = gym.spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)
         self._last_obs = np.zeros(OBS_DIM, dtype=np.float32)
         self._state: BipedState | None = None
+        self._closed = False
 
     @property
     def dt(self) -> float:
@@ -264,6 +265,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if self._closed:
+            raise RuntimeError("this env is closed; make a new one (gymnasium.make)")
         super().reset(seed=seed)
         options = dict(options or {})
         joint_angles = options.pop("joint_angles", None)
@@ -282,6 +285,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         return self._last_obs, info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._closed:
+            raise RuntimeError("this env is closed; make a new one (gymnasium.make)")
         if self._state is None:
             raise RuntimeError("call reset() before step()")
         a = validate_action(action)
@@ -328,7 +333,10 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         self._state = self.backend.state()
 
     def close(self) -> None:
-        self.backend.close()
+        """Releases the simulator; later ``reset``/``step`` calls raise. Idempotent."""
+        if not self._closed:
+            self._closed = True
+            self.backend.close()
 
 
 def validate_action(action: Any) -> np.ndarray:

@@ -111,3 +111,31 @@ def test_unreadable_weights_are_a_clear_error(trained, tmp_path, content, messag
     result = runner.invoke(app, ["eval", str(run_dir)])
     assert result.exit_code == 1 and message in result.output, result.output
     assert "weights_only=False" not in result.output
+
+
+def test_config_json_records_the_thread_count(trained):
+    assert json.loads((trained / "config.json").read_text())["threads"] == 1
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "pybullet"])
+def test_an_env_used_after_close_is_a_clear_error(backend):
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make(f"bipedbench/Walker2d-{backend}-v1")
+    env.reset(seed=0)
+    env.close()
+    env.close()  # idempotent
+    with pytest.raises(RuntimeError, match="this env is closed"):
+        env.reset(seed=0)
+    with pytest.raises(RuntimeError, match="this env is closed"):
+        env.unwrapped.step(np.zeros(6))
+
+
+def test_benchmark_help_runs():
+    import subprocess
+    import sys
+
+    bench = Path(__file__).resolve().parents[1] / "benchmarks" / "train_throughput.py"
+    done = subprocess.run([sys.executable, str(bench), "--help"], capture_output=True, text=True)
+    assert done.returncode == 0 and "10% in the run" in " ".join(done.stdout.split())

@@ -165,6 +165,7 @@ class Trainer:
         updates, :mod:`bipedbench.training.threads`) or ``None`` (torch's current setting)."""
         config.validate()
         threads = parse_threads(threads)
+        self.threads = threads
         self.device = resolve_device(config.device)
         agent_cls = get_agent(config.agent)
         self.agent_config = from_dict(
@@ -267,6 +268,9 @@ class Trainer:
             "run": self.config.to_dict(),
             "gym_id": gym_id(self.config.env),
             "device": str(self.device),
+            # torch CPU threads asked for (a number, "auto" or null = torch's own); a fixed
+            # number is what makes a run bit-reproducible
+            "threads": self.threads,
             **environment_info(),
             **extra,
         }
