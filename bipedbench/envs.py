@@ -350,6 +350,28 @@ def validate_action(action: Any) -> np.ndarray:
     return np.minimum(np.maximum(a, -1.0), 1.0)
 
 
+def make(
+    robot: str = "walker2d",
+    backend: str = "mujoco",
+    version: str = "v0",
+    reward: str | None = None,
+    **model_kwargs: Any,
+) -> gym.Env:
+    """The entry point of every registered id: a :class:`BipedEnv`, wrapped in
+    :class:`bipedbench.wrappers.GaitReward` when ``reward`` names a training reward spec
+    (``gym.make(id, reward="paper")``; the env's ``info`` terms stay r^d)."""
+    env = BipedEnv(robot, backend, version, **model_kwargs)
+    if reward is None:
+        return env
+    from bipedbench.wrappers import GaitReward
+
+    try:
+        return GaitReward(env, reward)
+    except ValueError:
+        env.close()
+        raise
+
+
 def register_envs() -> None:
     """Registers every robot × backend × version id with Gymnasium (idempotent)."""
     for robot in ROBOTS.names():
@@ -361,7 +383,7 @@ def register_envs() -> None:
                     continue
                 gym.register(
                     id=eid,
-                    entry_point="bipedbench.envs:BipedEnv",
+                    entry_point="bipedbench.envs:make",
                     kwargs={"robot": robot, "backend": backend, "version": version},
                     max_episode_steps=spec.model(version).task.max_episode_steps,
                 )
