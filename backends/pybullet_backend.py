@@ -264,6 +264,9 @@ class PyBulletBackend:
         self.robot = robot
         self.settings = settings
         self._p = p = _Client()
+        # Release the physics server when the backend is garbage collected without close():
+        # each connection holds tens of MB.
+        self._release = weakref.finalize(self, _disconnect, p.id)
         p.setGravity(0, 0, -robot.gravity)
         if config.internal_substeps:
             step_params = {"fixedTimeStep": robot.control_dt, "numSubSteps": robot.substeps}
@@ -556,8 +559,25 @@ class PyBulletBackend:
 
     def close(self) -> None:
         if self._p is not None:
-            self._p.disconnect()
+            self._release()  # disconnects, once
             self._p = None
+
+    def __deepcopy__(self, memo: dict) -> PyBulletBackend:
+        raise TypeError(
+            "a PyBullet env cannot be copied: its simulator lives in a physics server that a "
+            "copy would share; make another env (gymnasium.make) instead"
+        )
+
+    def __getstate__(self) -> dict:
+        raise TypeError(
+            "a PyBullet env cannot be pickled: its simulator lives in a physics server of "
+            "this process; make another env (gymnasium.make) instead"
+        )
+
+
+def _disconnect(client_id: int) -> None:
+    if pybullet.getConnectionInfo(physicsClientId=client_id)["isConnected"]:
+        pybullet.disconnect(physicsClientId=client_id)
 
 
 def _remove_state(backend_ref: weakref.ref, state_id: int) -> None:

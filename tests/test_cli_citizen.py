@@ -139,3 +139,29 @@ def test_benchmark_help_runs():
     bench = Path(__file__).resolve().parents[1] / "benchmarks" / "train_throughput.py"
     done = subprocess.run([sys.executable, str(bench), "--help"], capture_output=True, text=True)
     assert done.returncode == 0 and "10% in the run" in " ".join(done.stdout.split())
+
+
+def test_pybullet_envs_release_their_server_and_refuse_to_be_copied():
+    import copy
+    import gc
+    import pickle
+
+    import gymnasium as gym
+    import pybullet
+
+    ids = []
+    for _ in range(5):
+        env = gym.make("bipedbench/Walker2d-pybullet-v1")
+        env.reset(seed=0)
+        ids.append(env.unwrapped.backend._p.id)
+        del env  # dropped without close()
+    gc.collect()
+    assert not any(pybullet.getConnectionInfo(physicsClientId=i)["isConnected"] for i in ids)
+    env = gym.make("bipedbench/Walker2d-pybullet-v1")
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="cannot be copied"):
+        copy.deepcopy(env)
+    with pytest.raises(TypeError, match="cannot be pickled"):
+        pickle.dumps(env)
+    env.step(env.action_space.sample())  # the original still works
+    env.close()
