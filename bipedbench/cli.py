@@ -275,9 +275,7 @@ def run(
         str,
         typer.Option(
             help="Torch CPU threads, or auto: time real updates at 1, 2, 4… threads and keep "
-            "the fastest, re-checked every 20,000 updates and when updates turn slow (on an idle "
-            "2-core machine a second thread made training 1.06× (TD3) to 1.26× (ATD3_RNN) "
-            "faster, with another process on a core ≈30× slower). Give a number for "
+            "the fastest, re-checked as the run goes (docs/training.md). Give a number for "
             "bit-reproducible runs."
         ),
     ] = "auto",
@@ -379,7 +377,10 @@ def run(
     walks = "" if st.best_walks is None else f" ({st.best_walks:.0%} of its episodes walk)"
     typer.echo(
         f"Done: {st.step} steps in {run_dir}; best evaluation {st.best_return:.2f} "
-        f"at step {st.best_step}{walks}."
+        f"at step {st.best_step}{walks}.\nLook at it: `bipedbench eval {run_dir}` (re-score, "
+        f"--backend for the other simulator), `bipedbench rollout {run_dir} --rrd walk.rrd` "
+        f"(rerun), `bipedbench analyze {run_dir}` (gait vs humans), `bipedbench report "
+        f"{run_dir}` (table and curves)."
     )
 
 
@@ -424,6 +425,13 @@ def eval_(
                     backend=backend or config.env.backend,
                     robot=robot or config.env.robot,
                 )
+                for name, told in (("robot", robot), ("backend", backend)):
+                    trained = getattr(config.env, name)
+                    if told is not None and told != trained:
+                        typer.echo(
+                            f"note: the run trained on {name} {trained}; scoring on {told}",
+                            err=True,
+                        )
         environment = make_env(env_config)
         agent, step = restore_agent(run_dir, environment, policy, device)
     except (ValueError, OSError) as exc:

@@ -8,7 +8,9 @@ termination gets a new version, and the old one stays registered.
 
 from __future__ import annotations
 
+import functools
 import math
+import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -249,6 +251,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         self._last_obs = np.zeros(OBS_DIM, dtype=np.float32)
         self._state: BipedState | None = None
         self._closed = False
+        self._ended = False  # the last step terminated the episode
+        self._warned = False
 
     @property
     def dt(self) -> float:
@@ -279,6 +283,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
             if start.shape != (ACTION_DIM,) or not np.isfinite(start).all():
                 raise ValueError(f"joint_angles must be 6 finite angles (rad), got {joint_angles}")
         state = self.backend.reset(start)
+        self._ended = self._warned = False
         self._state = state
         self._last_obs = self.task.reset(state)
         info = self._info(state, (0.0,) * len(DEFAULT_TERMS), unstable=False)
@@ -289,6 +294,13 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
             raise RuntimeError("this env is closed; make a new one (gymnasium.make)")
         if self._state is None:
             raise RuntimeError("call reset() before step()")
+        if self._ended and not self._warned:
+            self._warned = True  # once per episode
+            warnings.warn(
+                "step() after the episode terminated: the robot has fallen (or the simulation "
+                "failed) and the steps after it are not part of the task; call reset()",
+                stacklevel=2,
+            )
         a = validate_action(action)
         state = self.backend.step(self.task.action_signs(a))
         self._state = state
@@ -297,9 +309,11 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         # Every state quantity enters the observation or the reward: NaN/inf shows there.
         if state.diverged or not math.isfinite(reward + float(obs.sum())):
             terms = (-1.0,) + (0.0,) * (len(DEFAULT_TERMS) - 1)
+            self._ended = True
             return self._last_obs.copy(), -1.0, True, False, self._info(state, terms, unstable=True)
         self._last_obs = obs
         terminated = self.task.terminated(terms)
+        self._ended = terminated
         return obs, reward, terminated, False, self._info(state, terms, unstable=False)
 
     def _info(self, state: BipedState, terms: tuple[float, ...], unstable: bool) -> dict[str, Any]:
@@ -331,6 +345,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         self.task.observed_contacts = snapshot.observed_contacts.copy()
         self._last_obs = snapshot.last_obs.copy()
         self._state = self.backend.state()
+        self._ended = self._warned = False
 
     def close(self) -> None:
         """Releases the simulator; later ``reset``/``step`` calls raise. Idempotent."""
@@ -351,6 +366,7 @@ def validate_action(action: Any) -> np.ndarray:
 
 
 def make(
+    registered: tuple[str, str, str] | None = None,
     robot: str = "walker2d",
     backend: str = "mujoco",
     version: str = "v0",
@@ -359,7 +375,18 @@ def make(
 ) -> gym.Env:
     """The entry point of every registered id: a :class:`BipedEnv`, wrapped in
     :class:`bipedbench.wrappers.GaitReward` when ``reward`` names a training reward spec
-    (``gym.make(id, reward="paper")``; the env's ``info`` terms stay r^d)."""
+    (``gym.make(id, reward="paper")``; the env's ``info`` terms stay r^d).
+
+    ``registered`` is the id's (robot, backend, version): kwargs that contradict it
+    (``gym.make("bipedbench/Walker2d-mujoco-v1", robot="atlas")``) are an error."""
+    if registered is not None:
+        given = {"robot": robot, "backend": backend, "version": version}
+        for (name, value), fixed in zip(given.items(), registered, strict=True):
+            if value != fixed:
+                eid = env_id(*registered)
+                raise ValueError(
+                    f"{eid} is {name} {fixed!r}; it cannot be made with {name}={value!r}"
+                )
     env = BipedEnv(robot, backend, version, **model_kwargs)
     if reward is None:
         return env
@@ -383,7 +410,7 @@ def register_envs() -> None:
                     continue
                 gym.register(
                     id=eid,
-                    entry_point="bipedbench.envs:make",
+                    entry_point=functools.partial(make, (robot, backend, version)),
                     kwargs={"robot": robot, "backend": backend, "version": version},
                     max_episode_steps=spec.model(version).task.max_episode_steps,
                 )

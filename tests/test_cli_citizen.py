@@ -165,3 +165,36 @@ def test_pybullet_envs_release_their_server_and_refuse_to_be_copied():
         pickle.dumps(env)
     env.step(env.action_space.sample())  # the original still works
     env.close()
+
+
+def test_env_kwargs_cannot_contradict_the_id():
+    import gymnasium as gym
+
+    with pytest.raises(
+        ValueError, match=r"is robot 'walker2d'; it cannot be made with robot='atlas'"
+    ):
+        gym.make("bipedbench/Walker2d-mujoco-v1", robot="atlas")
+    with pytest.raises(ValueError, match="is backend 'mujoco'"):
+        gym.make("bipedbench/Walker2d-mujoco-v1", backend="pybullet")
+    gym.make("bipedbench/Walker2d-mujoco-v1", robot="walker2d").close()  # agreeing is fine
+
+
+def test_stepping_after_termination_warns_once():
+    import warnings
+
+    import gymnasium as gym
+    import numpy as np
+
+    env = gym.make("bipedbench/Walker2d-mujoco-v1").unwrapped
+    env.reset(seed=0)
+    term = False
+    while not term:
+        _, _, term, _, _ = env.step(np.zeros(6))
+    with pytest.warns(UserWarning, match="after the episode terminated"):
+        env.step(np.zeros(6))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.step(np.zeros(6))  # once per episode
+        env.reset(seed=1)
+        env.step(np.zeros(6))
+    env.close()
