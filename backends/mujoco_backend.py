@@ -242,7 +242,8 @@ class MujocoBackend:
             torso_lin_vel=self._velocity[3:].copy(),
             joint_pos=d.qpos[self._qpos_idx],
             joint_vel=d.qvel[self._qvel_idx],
-            joint_torque=d.actuator_force[self._actuators],
+            # the actuators' generalised force at each joint (gear included), N m
+            joint_torque=d.qfrc_actuator[self._qvel_idx],
             site_pos=d.site_xpos[self._site_ids],
             diverged=self._diverged,
             **self._contacts(),

@@ -80,9 +80,17 @@ def test_zero_torque_walker_falls_and_terminates(make_env, env_id):
 
 
 @pytest.mark.parametrize("env_id", WALKER_IDS)
-def test_truncates_at_1000_steps(make_env, env_id):
+def test_truncates_at_1000_steps(make_env, env_id, monkeypatch):
+    """Stepped to the limit: with the fall rule switched off, step 1000 (and no earlier
+    one) is truncated, not terminated."""
     env = make_env(env_id)
     assert env.spec.max_episode_steps == 1000
+    monkeypatch.setattr(env.unwrapped.task, "terminated", lambda terms: False)
+    env.reset(seed=0)
+    for step in range(1, 1001):
+        _, _, term, trunc, _ = env.step(np.zeros(6))
+        assert not term
+        assert trunc == (step == 1000), step
 
 
 @pytest.mark.parametrize("env_id", WALKER_IDS)
@@ -99,15 +107,18 @@ def test_snapshot_restore_reproduces_next_50_steps(make_env, env_id):
     def run():
         return [base.step(a)[:2] for a in actions]
 
+    at_snapshot = base.state.joint_pos.copy()
     first = run()
+    after = base.state.joint_pos.copy()
     base.restore(snap)
     second = run()
     for (o1, r1), (o2, r2) in zip(first, second, strict=True):
         np.testing.assert_array_equal(o1, o2)
         assert r1 == r2
-    # And the state differs from the snapshot's, so the restore did something.
+    # And the 50 steps moved the robot, so restoring did something: back to the snapshot.
+    assert np.abs(after - at_snapshot).max() > 1e-3
     base.restore(snap)
-    assert not np.array_equal(base.state.joint_pos, first[-1][0][8:20:2])
+    np.testing.assert_array_equal(base.state.joint_pos, at_snapshot)
 
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
@@ -214,3 +225,35 @@ def test_feet_contacts_follow_the_feet(make_env, env_id):
         if term:
             break
     assert landed.all()
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS)
+def test_applied_torques_are_the_clipped_action_times_the_gains(make_env, env_id):
+    """Walker2d: τ = clip(a, −1, 1) · (40, 40, 12) N m, read back from each simulator."""
+    env = make_env(env_id)
+    env.reset(seed=0)
+    action = np.array([0.5, -2.0, 0.25, -0.75, 1.5, -1.0])
+    env.step(action)
+    expected = np.clip(action, -1, 1) * np.array([40.0, 40.0, 12.0] * 2)
+    if env.unwrapped.task.config.joint_signs != (1.0,) * 6:
+        expected *= np.array(env.unwrapped.task.config.joint_signs)
+    np.testing.assert_allclose(env.unwrapped.state.joint_torque, expected, rtol=1e-9)
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_friction_is_the_description_s_on_both_simulators(backend):
+    """The robot–floor friction each simulator combines equals the description's."""
+    for version in WALKER_VERSIONS:
+        env = gym.make(bipedbench.env_id("walker2d", backend, version)).unwrapped
+        sim, wanted = env.backend, env.robot.friction
+        if backend == "mujoco":
+            m = sim.physics.model
+            floor = m.geom_friction[m.name2id("floor", "geom")][0]
+            foot = m.geom_friction[m.name2id("right_foot_geom0", "geom")][0]
+            combined = max(floor, foot)  # MuJoCo takes the larger of the two
+        else:
+            floor = sim._p.getDynamicsInfo(sim._floor, -1)[1]
+            foot = sim._p.getDynamicsInfo(sim._body, sim._feet[0])[1]
+            combined = floor * foot  # PyBullet multiplies them
+        assert combined == pytest.approx(wanted, rel=1e-6), (version, floor, foot)
+        env.close()

@@ -205,11 +205,12 @@ def test_cli_rejects_bad_input(args, message, tmp_path):
 
 
 def test_cli_unwritable_output(tmp_path):
-    locked = tmp_path / "locked"
-    locked.mkdir(mode=0o500)
-    result = invoke("--policy", "zero", "--rrd", str(locked / "x.rrd"), "--max-steps", "2")
-    if result.exit_code == 0:  # running as root: permissions do not apply
-        pytest.skip("directory permissions are not enforced for this user")
+    # A path under a regular file cannot be written by anyone, root included (a directory
+    # without write permission would not stop root, and the test would prove nothing).
+    blocker = tmp_path / "a_file"
+    blocker.write_text("x")
+    result = invoke("--policy", "zero", "--rrd", str(blocker / "x.rrd"), "--max-steps", "2")
+    assert result.exit_code != 0
     assert "cannot write" in result.output
 
 
