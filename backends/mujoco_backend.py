@@ -17,14 +17,17 @@ Roboschool-parity env on MuJoCo differs from Roboschool by the simulator alone.
 
 from __future__ import annotations
 
+import ctypes.util
 import os
 from typing import ClassVar
 
 import numpy as np
 
-if not os.environ.get("DISPLAY"):
-    # dm_control probes for an OpenGL context at import; bipedbench never renders.
-    os.environ.setdefault("MUJOCO_GL", "disable")
+if not os.environ.get("DISPLAY") and "MUJOCO_GL" not in os.environ:
+    # No display and no choice made by the user: headless EGL where the library exists
+    # (rendering works, for bipedbench's envs and Gymnasium's alike), else no GL at all
+    # (dm_control probes for a context at import). A MUJOCO_GL the user set is never touched.
+    os.environ["MUJOCO_GL"] = "egl" if ctypes.util.find_library("EGL") else "disable"
 
 import mujoco
 from dm_control import mjcf
@@ -58,10 +61,18 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
     root.option.gravity = [0.0, 0.0, -robot.gravity]
     # MuJoCo combines the friction of two geoms by their maximum: give both the value.
     friction = [robot.friction, 0.005, 0.0001]
+    # Looks only (render_mode="rgb_array"): a light and a checkered floor; no effect on physics.
+    root.worldbody.add("light", pos=[0, 0, 6], dir=[0, 0.3, -1], directional=True)
+    checker = root.asset.add(
+        "texture", name="grid", type="2d", builtin="checker", width=256, height=256,
+        rgb1=[0.82, 0.85, 0.9], rgb2=[0.62, 0.7, 0.85],
+    )  # fmt: skip
+    grid = root.asset.add("material", name="grid", texture=checker, texrepeat=[8, 8])
     root.worldbody.add(
         "geom",
         name=FLOOR,
         type="plane",
+        material=grid,
         size=[0, 0, 1],
         friction=friction,
         condim=3,
@@ -199,6 +210,8 @@ class MujocoBackend:
         self._velocity = np.zeros(6)
         self._diverged = False
         self._state_buffer_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
+        self._renderer: mujoco.Renderer | None = None
+        self._renderer_size = (0, 0)
 
     # --- stepping ----------------------------------------------------------------
 
@@ -265,6 +278,21 @@ class MujocoBackend:
                             other[foot] = True
         return {"foot_contact": floor, "foot_other_contact": other}
 
+    def render(
+        self, width: int, height: int, target: np.ndarray, distance: float, elevation: float
+    ) -> np.ndarray:
+        """An RGB side view (the camera on the −y side, looking at ``target``)."""
+        if self._renderer is None or self._renderer_size != (width, height):
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = mujoco.Renderer(self._model, height, width)
+            self._renderer_size = (width, height)
+        camera = mujoco.MjvCamera()
+        camera.lookat[:] = target
+        camera.distance, camera.azimuth, camera.elevation = distance, 90.0, elevation
+        self._renderer.update_scene(self._data, camera)
+        return self._renderer.render().copy()
+
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         d = self._data
         return {n: (d.xpos[i].copy(), d.xquat[i].copy()) for n, i in self._body_ids.items()}
@@ -305,4 +333,7 @@ class MujocoBackend:
         mujoco.mj_step1(self._model, self._data)
 
     def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
         self.physics.free()

@@ -461,6 +461,27 @@ class PyBulletBackend:
                 out[i] = pos + rot @ local
         return out
 
+    def render(
+        self, width: int, height: int, target: np.ndarray, distance: float, elevation: float
+    ) -> np.ndarray:
+        """An RGB side view (the camera on the −y side, looking at ``target``), drawn by
+        PyBullet's software renderer (TinyRenderer: no display or GPU needed)."""
+        view = pybullet.computeViewMatrixFromYawPitchRoll(
+            cameraTargetPosition=[float(v) for v in target],
+            distance=distance,
+            yaw=0.0,
+            pitch=elevation,
+            roll=0.0,
+            upAxisIndex=2,
+        )
+        projection = pybullet.computeProjectionMatrixFOV(
+            fov=45.0, aspect=width / height, nearVal=0.05, farVal=50.0
+        )
+        _, _, rgba, _, _ = self._p.getCameraImage(
+            width, height, view, projection, renderer=pybullet.ER_TINY_RENDERER
+        )
+        return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
+
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         links = {}
         for name in {self._fused.group[b.name] for b in self.robot.bodies}:

@@ -79,6 +79,16 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       ``obs[11]``, ``obs[16]``, ``obs[17]`` are negated), so that policies and numbers
       carry over from pybullet_envs.
 
+    ``reward`` (every id): a training reward spec (``"paper"``, ``"paper_rd"``, …) applied by
+    :class:`bipedbench.wrappers.GaitReward`; ``info`` keeps r^d's terms.
+
+    ``render_mode="rgb_array"`` (every id): ``render()`` returns a 640 × 480 side view that
+    tracks the robot, one frame per control step (``metadata["render_fps"]``). MuJoCo draws
+    it with its own renderer, headless through EGL: without a display, importing the MuJoCo
+    backend sets ``MUJOCO_GL=egl`` (``disable`` where there is no EGL library) unless
+    ``MUJOCO_GL`` is already set, which it never changes. PyBullet uses its software
+    renderer (TinyRenderer). Rendering changes nothing in the dynamics.
+
     ``info["joint_angles"]`` and every ``BipedState`` keep the flexion-positive convention.
     ``reset(options={"joint_angles": q})`` starts from the angles ``q`` (6, rad, that
     convention) instead of the random draw; any other option is an error.
@@ -223,21 +233,28 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       the torso).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 60}
 
     def __init__(
         self,
         robot: str = "walker2d",
         backend: str = "mujoco",
         version: str = "v0",
+        render_mode: str | None = None,
         **model_kwargs: Any,
     ) -> None:
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            modes = ", ".join(self.metadata["render_modes"])
+            raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
+        self.render_mode = render_mode
         model = ROBOTS.get(robot).model(version, **model_kwargs)
         self.robot_name = robot
         self.backend_name = backend
         self.version = version
         self.model_kwargs = dict(model_kwargs)
         self.robot = description = model.description
+        # one frame per control step
+        self.metadata = {**self.metadata, "render_fps": round(1.0 / description.control_dt)}
         self.backend = make_backend(backend, description, model.sim_settings)
         sites = description.site_index(model.task.progress_sites)
         self.task = WalkTask(
@@ -323,6 +340,19 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         info["sim_unstable"] = unstable
         info["x_position"] = float(state.torso_pos[0])
         return info
+
+    def render(self) -> np.ndarray | None:
+        """With ``render_mode="rgb_array"``: a (480, 640, 3) uint8 side view of the robot,
+        the camera tracking the root along x (MuJoCo: its renderer, headless through EGL;
+        PyBullet: TinyRenderer, software). ``None`` without a render mode."""
+        if self.render_mode is None:
+            return None
+        if self._closed:
+            raise RuntimeError("this env is closed; make a new one (gymnasium.make)")
+        x = float(self.state.torso_pos[0]) if self._state is not None else 0.0
+        height = float(self.robot.root.pos[2])
+        target = np.array([x, 0.0, 0.7 * height])
+        return self.backend.render(640, 480, target, 2.5 * height, -10.0)
 
     def snapshot(self) -> EnvSnapshot:
         """An exact copy of the current state (simulator and task); see :meth:`restore`."""
