@@ -58,7 +58,7 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
     root.compiler.inertiafromgeom = "false"
     root.option.timestep = robot.physics_dt
     root.option.integrator = "implicitfast"
-    root.option.gravity = [0.0, 0.0, -robot.gravity]
+    root.option.gravity = list(robot.gravity_vector())
     # MuJoCo combines the friction of two geoms by their maximum: give both the value.
     friction = [robot.friction, 0.005, 0.0001]
     # Looks only (render_mode="rgb_array"): a light and a checkered floor; no effect on physics.
@@ -211,11 +211,18 @@ class MujocoBackend:
         self._diverged = False
         self._state_buffer_size = mujoco.mj_stateSize(self._model, _STATE_SPEC)
         self._renderer: mujoco.Renderer | None = None
+        self._push: np.ndarray | None = None
         self._renderer_size = (0, 0)
 
     # --- stepping ----------------------------------------------------------------
 
+    def push(self, impulse: np.ndarray) -> None:
+        """Applies ``impulse`` (3,) N s to the root body during the next step's first
+        physics step."""
+        self._push = np.asarray(impulse, float).reshape(3)
+
     def reset(self, joint_pos: np.ndarray) -> BipedState:
+        self._push = None
         mujoco.mj_resetData(self._model, self._data)
         self._diverged = False
         self._data.qpos[self._qpos_idx] = joint_pos
@@ -228,9 +235,17 @@ class MujocoBackend:
         else:
             self._data.ctrl[self._actuators] = action
         time_before = self._data.time
+        push = self._push
+        if push is not None:
+            # An impulse J delivered over the first physics step: F = J / dt at the root's
+            # centre of mass (xfrc_applied acts there).
+            self._data.xfrc_applied[self._torso, :3] = push / self.robot.physics_dt
+            self._push = None
         # dm_control's Physics.step sequence: finish the step prepared by the last
         # mj_step1, take the remaining substeps, then bring derived fields up to date.
         mujoco.mj_step2(self._model, self._data)
+        if push is not None:
+            self._data.xfrc_applied[self._torso, :3] = 0.0
         if self.robot.substeps > 1:
             mujoco.mj_step(self._model, self._data, self.robot.substeps - 1)
         mujoco.mj_step1(self._model, self._data)

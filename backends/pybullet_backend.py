@@ -267,7 +267,7 @@ class PyBulletBackend:
         # Release the physics server when the backend is garbage collected without close():
         # each connection holds tens of MB.
         self._release = weakref.finalize(self, _disconnect, p.id)
-        p.setGravity(0, 0, -robot.gravity)
+        p.setGravity(*robot.gravity_vector())
         if config.internal_substeps:
             step_params = {"fixedTimeStep": robot.control_dt, "numSubSteps": robot.substeps}
         else:
@@ -345,6 +345,7 @@ class PyBulletBackend:
             self._max_torque = np.array([a.max_torque for a in robot.actuators])
         self._torque = np.zeros(6)
         self._steps = 0
+        self._push: np.ndarray | None = None
         self._initial_state = p.saveState()
 
     # --- stepping ----------------------------------------------------------------
@@ -357,9 +358,28 @@ class PyBulletBackend:
             p.resetJointState(self._body, j, float(q), 0.0)
         self._torque = np.zeros(6)
         self._steps = 0
+        self._push = None
         if not self._settings.stale_reads:
             p.performCollisionDetection()
         return self.state()
+
+    def push(self, impulse: np.ndarray) -> None:
+        """Applies ``impulse`` (3,) N s to the root body during the next step: as a force
+        over its first ``stepSimulation`` call (one physics step, or all of a control step's
+        internal substeps with the ``"roboschool"`` settings)."""
+        self._push = np.asarray(impulse, float).reshape(3)
+
+    def _apply_push(self) -> None:
+        if self._push is None:
+            return
+        duration = (
+            self.robot.control_dt if self._settings.internal_substeps else self.robot.physics_dt
+        )
+        com = self._p.getLinkState(self._body, self._torso, computeForwardKinematics=1)[0]
+        self._p.applyExternalForce(
+            self._body, self._torso, (self._push / duration).tolist(), com, pybullet.WORLD_FRAME
+        )
+        self._push = None
 
     def step(self, action: np.ndarray) -> BipedState:
         p = self._p
@@ -373,12 +393,14 @@ class PyBulletBackend:
                 p.setJointMotorControlArray(
                     self._body, self._joints, pybullet.TORQUE_CONTROL, forces=self._torque
                 )
+                self._apply_push()
                 p.stepSimulation()
         elif self._settings.internal_substeps:
             self._torque = action * self._max_torque
             p.setJointMotorControlArray(
                 self._body, self._joints, pybullet.TORQUE_CONTROL, forces=self._torque
             )
+            self._apply_push()
             p.stepSimulation()  # robot.substeps internal steps
         else:
             self._torque = action * self._max_torque
@@ -387,6 +409,7 @@ class PyBulletBackend:
                 p.setJointMotorControlArray(
                     self._body, self._joints, pybullet.TORQUE_CONTROL, forces=self._torque
                 )
+                self._apply_push()
                 p.stepSimulation()
         self._steps += 1
         if not self._settings.stale_reads:

@@ -8,6 +8,7 @@ termination gets a new version, and the old one stays registered.
 
 from __future__ import annotations
 
+import collections
 import functools
 import math
 import warnings
@@ -19,6 +20,7 @@ import numpy as np
 
 from bipedbench.backends import BACKENDS, make_backend
 from bipedbench.interface import BipedState, Snapshot
+from bipedbench.perturbations import Perturbation
 from bipedbench.rewards.default import DEFAULT_TERMS
 from bipedbench.robots.registry import ROBOTS
 from bipedbench.task import ACTION_DIM, OBS_CLIP, OBS_DIM, WalkTask
@@ -78,6 +80,11 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       observation (its knee turns about −y: +1 extends the knee, and ``obs[10]``,
       ``obs[11]``, ``obs[16]``, ``obs[17]`` are negated), so that policies and numbers
       carry over from pybullet_envs.
+
+    ``perturbation`` (every id): a :class:`bipedbench.perturbations.Perturbation` or a dict
+    of its fields — mass, torso mass, friction, motor strength and joint damping scales, a
+    floor slope (gravity tilted), pushes on the torso at given steps, observation and action
+    noise, action latency; see that module. The default changes nothing.
 
     ``reward`` (every id): a training reward spec (``"paper"``, ``"paper_rd"``, …) applied by
     :class:`bipedbench.wrappers.GaitReward`; ``info`` keeps r^d's terms.
@@ -241,13 +248,15 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         backend: str = "mujoco",
         version: str = "v0",
         render_mode: str | None = None,
+        perturbation: Perturbation | dict[str, Any] | None = None,
         **model_kwargs: Any,
     ) -> None:
+        self.perturbation = Perturbation.from_value(perturbation)
         if render_mode not in (None, *self.metadata["render_modes"]):
             modes = ", ".join(self.metadata["render_modes"])
             raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
         self.render_mode = render_mode
-        model = ROBOTS.get(robot).model(version, **model_kwargs)
+        model = self.perturbation.apply_to_model(ROBOTS.get(robot).model(version, **model_kwargs))
         self.robot_name = robot
         self.backend_name = backend
         self.version = version
@@ -269,6 +278,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         self._state: BipedState | None = None
         self._closed = False
         self._ended = False  # the last step terminated the episode
+        self._t = 0  # control steps since reset
+        self._pending: collections.deque[np.ndarray] = collections.deque()  # action latency
         self._warned = False
 
     @property
@@ -301,6 +312,10 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
                 raise ValueError(f"joint_angles must be 6 finite angles (rad), got {joint_angles}")
         state = self.backend.reset(start)
         self._ended = self._warned = False
+        self._t = 0
+        self._pending = collections.deque(
+            np.zeros(ACTION_DIM) for _ in range(self.perturbation.action_latency)
+        )
         self._state = state
         self._last_obs = self.task.reset(state)
         info = self._info(state, (0.0,) * len(DEFAULT_TERMS), unstable=False)
@@ -319,6 +334,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
                 stacklevel=2,
             )
         a = validate_action(action)
+        if not self.perturbation.is_identity:
+            a = self._perturb_action(a)
         state = self.backend.step(self.task.action_signs(a))
         self._state = state
         obs, terms = self.task.step(state, a)
@@ -328,10 +345,26 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
             terms = (-1.0,) + (0.0,) * (len(DEFAULT_TERMS) - 1)
             self._ended = True
             return self._last_obs.copy(), -1.0, True, False, self._info(state, terms, unstable=True)
+        if self.perturbation.obs_noise > 0:
+            noise = self.np_random.normal(0.0, self.perturbation.obs_noise, OBS_DIM)
+            obs = np.clip(obs + noise, -OBS_CLIP, OBS_CLIP).astype(np.float32)
         self._last_obs = obs
         terminated = self.task.terminated(terms)
         self._ended = terminated
         return obs, reward, terminated, False, self._info(state, terms, unstable=False)
+
+    def _perturb_action(self, a: np.ndarray) -> np.ndarray:
+        """Action noise, latency and the scheduled push of the coming step."""
+        p = self.perturbation
+        self._t += 1
+        if p.action_noise > 0:
+            a = np.clip(a + self.np_random.normal(0.0, p.action_noise, ACTION_DIM), -1.0, 1.0)
+        if p.action_latency:
+            self._pending.append(a)
+            a = self._pending.popleft()
+        if p.push_impulse and self._t in p.push_steps:
+            self.backend.push(np.array([p.push_impulse, 0.0, 0.0]))
+        return a
 
     def _info(self, state: BipedState, terms: tuple[float, ...], unstable: bool) -> dict[str, Any]:
         info: dict[str, Any] = dict(zip(_REWARD_KEYS, terms, strict=True))

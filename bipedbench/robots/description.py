@@ -203,7 +203,9 @@ class RobotDescription:
         planar_joint_names: names for the root's (slide x, slide z, hinge y) joints.
         planar_anchor: where the hinge y of the planar joints sits, in the root frame
             (Roboschool's walker pivots about a point on the floor, not about its torso).
-        gravity: magnitude of gravity along −z, m/s².
+        gravity: magnitude of gravity, m/s².
+        slope: the floor's slope along +x, rad (> 0 uphill), simulated by tilting gravity
+            in the x–z plane: g = (−g sin slope, 0, −g cos slope).
         sites: named points whose world positions the backends report.
         source: where the figures come from.
     """
@@ -220,6 +222,7 @@ class RobotDescription:
     planar_joint_names: tuple[str, str, str] = ("root_x", "root_z", "root_pitch")
     planar_anchor: Vec3 = (0.0, 0.0, 0.0)
     gravity: float = 9.81
+    slope: float = 0.0
     sites: tuple[Site, ...] = ()
     source: str = ""
     _by_name: dict[str, Body] = field(init=False, repr=False, compare=False)
@@ -310,6 +313,12 @@ class RobotDescription:
 
     def total_mass(self) -> float:
         return float(sum(b.inertial.mass for b in self.bodies))
+
+    def gravity_vector(self) -> tuple[float, float, float]:
+        """Gravity in the world frame, m/s² (tilted by :attr:`slope`)."""
+        if self.slope == 0.0:
+            return (0.0, 0.0, -self.gravity)
+        return (-self.gravity * math.sin(self.slope), 0.0, -self.gravity * math.cos(self.slope))
 
     def site_index(self, names: tuple[str, ...]) -> np.ndarray:
         """Indices of the sites ``names`` in :attr:`sites` (rows of ``BipedState.site_pos``)."""
@@ -547,6 +556,7 @@ def fuse_locked_bodies(robot: RobotDescription) -> FusedRobot:
         planar_joint_names=robot.planar_joint_names,
         planar_anchor=robot.planar_anchor,
         gravity=robot.gravity,
+        slope=robot.slope,
         sites=tuple(
             site
             if site.body is None

@@ -1,0 +1,161 @@
+"""Perturbations change what they should, read back from each simulator, and nothing else."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import mujoco
+import numpy as np
+import pytest
+
+import bipedbench  # noqa: F401
+from bipedbench.perturbations import Perturbation
+from tests.conftest import BACKEND_NAMES
+
+WALKER = {b: f"bipedbench/Walker2d-{b}-v1" for b in BACKEND_NAMES}
+
+
+def make(backend: str, **perturbation) -> gym.Env:
+    return gym.make(WALKER[backend], perturbation=perturbation or None).unwrapped
+
+
+def rollout(env, actions, seed=0):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    for a in actions:
+        obs, _, term, _, _ = env.step(a)
+        out.append(obs)
+        if term:
+            break
+    return np.array(out)
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_no_perturbation_is_the_plain_env_exactly(backend):
+    actions = np.random.default_rng(0).uniform(-1, 1, (60, 6))
+    plain = rollout(gym.make(WALKER[backend]).unwrapped, actions)
+    same = rollout(make(backend, mass_scale=1.0, obs_noise=0.0), actions)
+    np.testing.assert_array_equal(plain, same)
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_mass_scales_change_total_mass_by_exactly_that_factor(backend):
+    base = make(backend).backend.model_figures()
+    heavier = make(backend, mass_scale=1.3).backend.model_figures()
+    assert heavier.total_mass == pytest.approx(1.3 * base.total_mass, rel=1e-9)
+    torso = make(backend, torso_mass_scale=2.0).backend.model_figures()
+    assert torso.bodies["torso"].mass == pytest.approx(2.0 * base.bodies["torso"].mass)
+    assert torso.bodies["right_thigh"].mass == pytest.approx(base.bodies["right_thigh"].mass)
+    np.testing.assert_allclose(
+        heavier.bodies["torso"].principal_inertia, 1.3 * base.bodies["torso"].principal_inertia
+    )
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_friction_motor_and_damping_scales_read_back(backend):
+    env = make(backend, friction_scale=0.5, motor_scale=0.7, damping_scale=3.0)
+    assert env.robot.friction == pytest.approx(0.5 * 0.64)
+    sim = env.backend
+    if backend == "mujoco":
+        m = sim.physics.model
+        floor = m.geom_friction[m.name2id("floor", "geom")][0]
+        foot = m.geom_friction[m.name2id("right_foot_geom0", "geom")][0]
+        assert max(floor, foot) == pytest.approx(0.32)
+    else:
+        floor = sim._p.getDynamicsInfo(sim._floor, -1)[1]
+        foot = sim._p.getDynamicsInfo(sim._body, sim._feet[0])[1]
+        assert floor * foot == pytest.approx(0.32, rel=1e-6)
+    env.reset(seed=0)
+    env.step(np.ones(6))
+    np.testing.assert_allclose(env.state.joint_torque, 0.7 * np.array([40, 40, 12] * 2), rtol=1e-9)
+    # Walker2d v1 has no joint damping (Roboschool's): scaling 0 stays 0; v0 has 0.1.
+    v0 = gym.make(f"bipedbench/Walker2d-{backend}-v0", perturbation={"damping_scale": 3.0})
+    assert v0.unwrapped.robot.joint("right_knee").damping == pytest.approx(0.3)
+    if backend == "mujoco":
+        m = v0.unwrapped.backend.physics.model
+        assert m.dof_damping[m.jnt_dofadr[m.name2id("right_knee", "joint")]] == pytest.approx(0.3)
+    else:
+        b = v0.unwrapped.backend
+        assert b._p.getJointInfo(b._body, b._joints[1])[6] == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_slope_tilts_gravity_by_the_angle(backend):
+    env = make(backend, slope_deg=5.0)
+    if backend == "mujoco":
+        g = np.array(env.backend.physics.model.opt.gravity)
+    else:
+        params = env.backend._p.getPhysicsEngineParameters()
+        g = np.array([params[f"gravityAcceleration{a}"] for a in "XYZ"])
+    angle = math.radians(5.0)
+    np.testing.assert_allclose(g, [-9.8 * math.sin(angle), 0, -9.8 * math.cos(angle)], atol=1e-9)
+    # Uphill: a resting robot is pulled back, against +x, from the first step on.
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros(6))
+    assert env.state.torso_lin_vel[0] < -0.01
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_latency_delays_every_action_by_exactly_k_steps(backend):
+    actions = np.random.default_rng(1).uniform(-1, 1, (40, 6))
+    for k in (1, 3):
+        late = rollout(make(backend, action_latency=k), actions)
+        shifted = rollout(make(backend), np.vstack([np.zeros((k, 6)), actions])[: len(actions)])
+        np.testing.assert_array_equal(late, shifted)
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_observation_and_action_noise_are_seeded_and_sized(backend):
+    actions = np.zeros((30, 6))
+    clean = rollout(make(backend), actions)
+    noisy = rollout(make(backend, obs_noise=0.05), actions)
+    again = rollout(make(backend, obs_noise=0.05), actions)
+    np.testing.assert_array_equal(noisy, again)
+    n = min(len(clean), len(noisy))
+    # The first observation comes from reset (no noise); later ones carry σ = 0.05 (the
+    # dynamics are the same: observation noise does not reach the simulator).
+    diff = (noisy[1:n] - clean[1:n])[:, :20]
+    assert np.std(diff) == pytest.approx(0.05, rel=0.25)
+    acted = rollout(make(backend, action_noise=0.3), actions)
+    assert not np.array_equal(acted[:n], clean[: len(acted)][:n])
+
+
+def _momentum_x(env) -> float:
+    b = env.backend
+    if env.backend_name == "mujoco":
+        mujoco.mj_subtreeVel(b._model, b._data)
+        return float(b._data.subtree_linvel[b._torso][0] * b._model.body_subtreemass[b._torso])
+    total = 0.0
+    for link in b._link_index.values():
+        state = b._p.getLinkState(b._body, link, computeLinkVelocity=1, computeForwardKinematics=1)
+        total += b._p.getDynamicsInfo(b._body, link)[0] * state[6][0]
+    return total
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_a_push_adds_its_impulse_to_the_robots_forward_momentum(backend):
+    """In the air (the first step, no contact yet) a push of J N s along +x changes the
+    robot's forward momentum by J, compared with the same step unpushed."""
+    momenta = {}
+    for impulse in (0.0, 10.0, -10.0):
+        env = make(backend, push_impulse=impulse, push_steps=(1,))
+        env.reset(seed=0)
+        env.step(np.zeros(6))
+        assert not env.state.foot_contact.any()
+        momenta[impulse] = _momentum_x(env)
+    assert momenta[10.0] - momenta[0.0] == pytest.approx(10.0, rel=0.03)
+    assert momenta[-10.0] - momenta[0.0] == pytest.approx(-10.0, rel=0.03)
+
+
+def test_bad_perturbations_are_clear_errors():
+    with pytest.raises(ValueError, match="unknown perturbation field"):
+        gym.make(WALKER["mujoco"], perturbation={"gravity": 2})
+    with pytest.raises(ValueError, match="mass_scale must be > 0"):
+        Perturbation(mass_scale=0.0)
+    with pytest.raises(ValueError, match="action_latency must be 0…10"):
+        Perturbation(action_latency=-1)
+    with pytest.raises(ValueError, match="push_steps are 1-based"):
+        Perturbation(push_steps=(0,))
+    assert Perturbation.from_value({"mass_scale": 1.2}).to_dict() == {"mass_scale": 1.2}
