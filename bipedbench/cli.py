@@ -661,6 +661,50 @@ def parse_seeds(text: str) -> list[int]:
 
 
 @app.command()
+def robustness(
+    run_dir: Annotated[Path, typer.Argument(help="A run directory written by `bipedbench run`.")],
+    suite: Annotated[
+        str, typer.Option(help="standard, or a TOML file with a [perturbations] table.")
+    ] = "standard",
+    backends: Annotated[
+        str | None, typer.Option(help="Comma-separated (default: the run's, then the other).")
+    ] = None,
+    episodes: Annotated[int, typer.Option(min=1, help="Deterministic episodes per cell.")] = 10,
+    seed: Annotated[int | None, typer.Option(min=0, help="Seed (default: the run's).")] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Output directory (default: RUN_DIR/robustness).")
+    ] = None,
+) -> None:
+    """The run's best policy under a grid of perturbations on both simulators: robustness.csv,
+    robustness.md, robustness.png and the robustness score (bipedbench/robustness.py)."""
+    from bipedbench.backends import BACKENDS
+    from bipedbench.robustness import load_suite, run_suite, write_outputs
+    from bipedbench.training.runs import read_run_config
+
+    try:
+        config = read_run_config(run_dir)
+        grid = load_suite(suite)
+        trained = config.env.backend or "pybullet"
+        chosen = (
+            backends.split(",")
+            if backends
+            else [trained] + [b for b in BACKENDS.names() if b != trained]
+        )
+        for b in chosen:
+            BACKENDS.get(b)
+        cells, score = run_suite(
+            run_dir, grid, chosen, episodes, config.train.seed if seed is None else seed
+        )
+        meta = {"run_dir": str(run_dir), "suite": suite, "grid": grid, "episodes": episodes,
+                "backends": chosen}  # fmt: skip
+        table = write_outputs(cells, score, out or run_dir / "robustness", meta)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    typer.echo(table.read_text())
+    typer.echo(f"wrote {table.parent}/robustness.csv, .json, .md, .png")
+
+
+@app.command()
 def envs() -> None:
     """List the registered environments."""
     from bipedbench.backends import BACKENDS

@@ -1,0 +1,187 @@
+"""``bipedbench robustness``: a trained policy under perturbations, on both simulators.
+
+A **suite** is a grid: perturbation → levels (:data:`STANDARD`, or a TOML file with one
+``name = [levels]`` line per perturbation under ``[perturbations]``, names as in
+:class:`bipedbench.perturbations.Perturbation`, plus ``push`` for an impulse in N s at
+:data:`PUSH_STEP`). Every cell — (backend, perturbation, level), and the unperturbed cell of
+each backend — is evaluated exactly like ``bipedbench eval``: the run's best policy, ``episodes``
+deterministic episodes of Σ r^d with the suite's fixed evaluation seeds, so the unperturbed cell
+on the training backend reproduces ``bipedbench eval`` exactly.
+
+**Retained return** of a cell: its mean return divided by the unperturbed mean return *on the
+same backend* (the table), and divided by the unperturbed return *on the training backend*
+(the score's). **Robustness score**: the mean over every cell of both backends, the other
+backend's unperturbed cell included, of the latter clipped to [0, 1] — 1 for a policy that
+keeps its return under every perturbation and on the other simulator, 0 for one that loses
+it everywhere.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bipedbench.perturbations import Perturbation
+
+PUSH_STEP = 200
+"""Control step of the push in the ``push`` perturbation (3.3 s into a Walker2d episode)."""
+
+STANDARD: dict[str, list[float]] = {
+    "mass_scale": [0.8, 0.9, 1.1, 1.2],
+    "torso_mass_scale": [0.5, 1.5, 2.0],
+    "friction_scale": [0.25, 0.5, 1.5],
+    "motor_scale": [0.6, 0.8, 1.2],
+    "slope_deg": [-5.0, -2.5, 2.5, 5.0],
+    "push": [-60.0, -30.0, 30.0, 60.0],
+    "obs_noise": [0.01, 0.05, 0.1],
+    "action_noise": [0.05, 0.1, 0.2],
+    "action_latency": [1, 2, 3],
+}
+"""The standard suite: each perturbation at 3–4 levels around none."""
+
+
+def load_suite(suite: str | Path) -> dict[str, list[float]]:
+    """``"standard"`` or a TOML file's ``[perturbations]`` table; bad names raise ``ValueError``."""
+    if str(suite) == "standard":
+        return dict(STANDARD)
+    try:
+        import tomllib
+    except ImportError:  # Python 3.10
+        raise ValueError("--suite FILE needs Python ≥ 3.11 (tomllib)") from None
+    try:
+        data = tomllib.loads(Path(suite).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"cannot read suite {suite}: {exc}") from None
+    grid = data.get("perturbations")
+    if not isinstance(grid, dict) or not grid:
+        raise ValueError(f"{suite}: needs a [perturbations] table of name = [levels]")
+    known = {f.name for f in dataclasses.fields(Perturbation)} - {"push_impulse", "push_steps"}
+    for name, levels in grid.items():
+        if name not in known | {"push"}:
+            raise ValueError(
+                f"{suite}: unknown perturbation {name!r}; known: {sorted(known | {'push'})}"
+            )
+        if not isinstance(levels, list) or not levels:
+            raise ValueError(f"{suite}: {name} needs a list of levels")
+        perturbation(name, levels[0])  # levels are checked by Perturbation itself
+    return grid
+
+
+def perturbation(name: str, level: float) -> Perturbation:
+    """The :class:`Perturbation` of one cell."""
+    if name == "push":
+        return Perturbation(push_impulse=float(level), push_steps=(PUSH_STEP,))
+    value = int(level) if name == "action_latency" else float(level)
+    return Perturbation(**{name: value})
+
+
+@dataclass
+class Cell:
+    backend: str
+    perturbation: str  # "none" for the unperturbed cell
+    level: float | None
+    mean_return: float
+    std_return: float
+    walks: float
+    retained: float = math.nan  # vs the unperturbed return on the same backend
+    retained_train: float = math.nan  # vs the unperturbed return on the training backend
+
+
+def run_suite(run_dir: Path, suite: dict[str, list[float]], backends: list[str], episodes: int,
+              seed: int, policy: str = "best") -> tuple[list[Cell], float]:  # fmt: skip
+    """Every cell of ``suite`` on each backend; returns the cells and the robustness score."""
+    from bipedbench.training.environment import make_env
+    from bipedbench.training.evaluation import evaluate
+    from bipedbench.training.runs import read_run_config, restore_agent
+
+    config = read_run_config(run_dir)
+    if config.env.env:
+        raise ValueError(
+            f"{run_dir} trained on --env {config.env.env}: robustness needs a robot env"
+        )
+    cells: list[Cell] = []
+    for backend in backends:
+        plan = [("none", None)] + [(name, lv) for name, levels in suite.items() for lv in levels]
+        agent = None
+        for name, level in plan:
+            kwargs = dict(config.env.env_kwargs)
+            if level is not None:
+                kwargs["perturbation"] = perturbation(name, level)
+            env_config = dataclasses.replace(config.env, backend=backend, env_kwargs=kwargs)
+            env = make_env(env_config)
+            try:
+                if agent is None:
+                    agent, _ = restore_agent(run_dir, env, policy)
+                result = evaluate(agent, env, episodes, seed)
+            finally:
+                env.close()
+            cells.append(Cell(backend, name, level, result.mean_return, result.std_return,
+                              result.walks_fraction))  # fmt: skip
+    base = {c.backend: c.mean_return for c in cells if c.perturbation == "none"}
+    train = base.get(config.env.backend or "", next(iter(base.values())))
+    for c in cells:
+        c.retained = c.mean_return / base[c.backend] if base[c.backend] else math.nan
+        c.retained_train = c.mean_return / train if train else math.nan
+    scored = [
+        c for c in cells if not (c.perturbation == "none" and c.backend == config.env.backend)
+    ]
+    score = float(np.mean([min(max(c.retained_train, 0.0), 1.0) for c in scored]))
+    return cells, score
+
+
+def write_outputs(cells: list[Cell], score: float, out: Path, meta: dict[str, Any]) -> Path:
+    """robustness.csv, robustness.json (score and meta), robustness.md and robustness.png."""
+    out.mkdir(parents=True, exist_ok=True)
+    fields = [f.name for f in dataclasses.fields(Cell)]
+    with (out / "robustness.csv").open("w", newline="") as f:
+        writer = csv.DictWriter(f, fields)
+        writer.writeheader()
+        writer.writerows(dataclasses.asdict(c) for c in cells)
+    (out / "robustness.json").write_text(json.dumps({**meta, "score": score}, indent=2) + "\n")
+    lines = [
+        f"Robustness score {score:.3f} (mean retained return, clipped to [0, 1], vs the "
+        "unperturbed return on the training backend).",
+        "",
+        "| backend | perturbation | level | return | walks | retained (same backend) |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for c in cells:
+        level = "—" if c.level is None else f"{c.level:g}"
+        walks = "—" if math.isnan(c.walks) else f"{c.walks:.0%}"
+        lines.append(f"| {c.backend} | {c.perturbation} | {level} | {c.mean_return:.1f} ± "
+                     f"{c.std_return:.1f} | {walks} | {c.retained:.2f} |")  # fmt: skip
+    (out / "robustness.md").write_text("\n".join(lines) + "\n")
+    _plot(cells, out / "robustness.png")
+    return out / "robustness.md"
+
+
+def _plot(cells: list[Cell], path: Path) -> None:
+    from bipedbench.report import _pyplot, _save
+
+    plt = _pyplot()
+    names = sorted({c.perturbation for c in cells} - {"none"})
+    cols = min(3, max(1, len(names)))
+    rows = max(1, math.ceil(len(names) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 3.2 * rows), squeeze=False)
+    for ax, name in zip(axes.flat, names, strict=False):
+        for backend in sorted({c.backend for c in cells}):
+            pts = sorted((c.level, c.mean_return) for c in cells
+                         if c.backend == backend and c.perturbation == name)  # fmt: skip
+            base = next(c.mean_return for c in cells
+                        if c.backend == backend and c.perturbation == "none")  # fmt: skip
+            line = ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label=backend)
+            ax.axhline(base, ls=":", color=line[0].get_color())
+        ax.set_title(name)
+        ax.set_ylabel("return Σ r^d")
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[len(names) :]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=8)
+    _save(fig, path)
