@@ -185,3 +185,69 @@ def _plot(cells: list[Cell], path: Path) -> None:
         ax.axis("off")
     axes.flat[0].legend(fontsize=8)
     _save(fig, path)
+
+
+@dataclass
+class PushRecovery:
+    """The largest impulse (N s) a policy survives, found by bisection, per direction."""
+
+    backend: str
+    direction: str  # "forward" (+x) or "backward" (−x)
+    survived: float  # the largest impulse tried that it survived
+    failed: float  # the smallest impulse tried that it did not
+    probes: list[tuple[float, int]]  # (impulse, episodes survived) in the order tried
+
+
+def push_recovery(
+    run_dir: Path,
+    backend: str,
+    direction: str,
+    episodes: int = 10,
+    need: int = 8,
+    high: float = 200.0,
+    iterations: int = 7,
+    seed: int = 0,
+) -> PushRecovery:
+    """Bisection on the impulse at :data:`PUSH_STEP`: an episode *survives* when it does not
+    terminate (fall) before its end; a level passes when ≥ ``need`` of ``episodes`` survive.
+    Starts from [0, ``high``] N s (``high`` is assumed to fail; if it passes, it is reported
+    as survived). Each probe is ``episodes`` deterministic evaluation episodes."""
+    from bipedbench.training.environment import episode_seed, make_env
+    from bipedbench.training.evaluation import EVAL_STREAM, AgentPolicy
+    from bipedbench.training.runs import read_run_config, restore_agent
+
+    if direction not in ("forward", "backward"):
+        raise ValueError(f"direction must be forward or backward, got {direction!r}")
+    sign = 1.0 if direction == "forward" else -1.0
+    config = read_run_config(run_dir)
+    probes: list[tuple[float, int]] = []
+
+    def survivors(impulse: float) -> int:
+        kwargs = {**config.env.env_kwargs, "perturbation": perturbation("push", sign * impulse)}
+        env = make_env(dataclasses.replace(config.env, backend=backend, env_kwargs=kwargs))
+        try:
+            agent, _ = restore_agent(run_dir, env, "best")
+            policy = AgentPolicy(agent, env)
+            alive = 0
+            for i in range(episodes):
+                obs, _ = env.reset(seed=episode_seed(seed, EVAL_STREAM, i))
+                policy.reset()
+                terminated = truncated = False
+                while not (terminated or truncated):
+                    obs, _, terminated, truncated, _ = env.step(policy(obs))
+                alive += int(not terminated)
+        finally:
+            env.close()
+        probes.append((impulse, alive))
+        return alive
+
+    lo, hi = 0.0, high
+    if survivors(hi) >= need:
+        return PushRecovery(backend, direction, hi, math.inf, probes)
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if survivors(mid) >= need:
+            lo = mid
+        else:
+            hi = mid
+    return PushRecovery(backend, direction, lo, hi, probes)

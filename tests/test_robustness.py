@@ -60,3 +60,15 @@ def test_suites_and_cells_are_checked(tmp_path):
     bad.write_text("[perturbations]\nmass_scale = [-1.0]\n")
     with pytest.raises(ValueError, match="mass_scale must be > 0"):
         load_suite(bad)
+
+
+def test_push_recovery_bisects_between_a_pass_and_a_fail(trained):
+    from bipedbench.robustness import push_recovery
+
+    r = push_recovery(trained, "mujoco", "backward", episodes=2, need=2, high=50.0, iterations=2)
+    # An untrained policy falls long before the push at step 200: nothing passes.
+    assert r.probes[0] == (50.0, 0)
+    assert [p[0] for p in r.probes] == [50.0, 25.0, 12.5]
+    assert r.survived == 0.0 and r.failed == 12.5
+    with pytest.raises(ValueError, match="forward or backward"):
+        push_recovery(trained, "mujoco", "up")
