@@ -643,6 +643,70 @@ def reproduce_paper(
     report(dirs, out=out / "report", similarity=True, episodes=similarity_episodes)
 
 
+@app.command()
+def sweep(
+    agents: Annotated[str, typer.Option(help="Comma-separated agents.")] = "td3",
+    rewards: Annotated[str, typer.Option(help="Comma-separated reward specs.")] = "paper",
+    backends: Annotated[str, typer.Option(help="Comma-separated backends.")] = "pybullet",
+    robots: Annotated[str, typer.Option(help="Comma-separated robots.")] = "walker2d",
+    seeds: Annotated[str, typer.Option(help="N (0…N−1), a list 0,3,7 or a range 0-4.")] = "3",
+    grid: Annotated[
+        Path | None,
+        typer.Option(
+            help="A TOML file with a [grid] table (agents, rewards, backends, robots, "
+            "seeds as lists) instead of the flags."
+        ),
+    ] = None,
+    steps: Annotated[int | None, typer.Option(help="Steps per run (default: the paper's).")] = None,
+    out: Annotated[Path, typer.Option(help="Root directory of the runs.")] = Path("runs/sweep"),
+    jobs: Annotated[int, typer.Option(help="Runs at a time (one torch thread each).")] = 0,
+    executor: Annotated[str, typer.Option(help="local (subprocesses on this machine).")] = "local",
+    run_args: Annotated[str, typer.Option(help="Extra `bipedbench run` flags for new runs.")] = "",
+) -> None:
+    """Run a grid (agents × rewards × backends × robots × seeds) as ROOT/<config>/s<seed> run
+    directories, resumably (finished runs skipped, killed ones resumed), then write
+    ROOT/report/report.md."""
+    import os
+    import shlex
+
+    from bipedbench.reproduce import check_grid, execute, grid_specs, run_state
+
+    def split(text: str) -> list[str]:
+        return [t.strip() for t in text.split(",") if t.strip()]
+
+    try:
+        if executor != "local":
+            raise ConfigError(f"--executor {executor!r}: only 'local' exists so far")
+        axes = {"agents": split(agents), "rewards": split(rewards), "backends": split(backends),
+                "robots": split(robots)}  # fmt: skip
+        seed_list = parse_seeds(seeds)
+        if grid is not None:
+            import tomllib
+
+            table = tomllib.loads(grid.read_text()).get("grid")
+            if not isinstance(table, dict):
+                raise ConfigError(f"{grid}: needs a [grid] table")
+            unknown = sorted(set(table) - {*axes, "seeds"})
+            if unknown:
+                raise ConfigError(f"{grid}: unknown [grid] key(s) {unknown}")
+            axes |= {k: [str(v) for v in table[k]] for k in axes if k in table}
+            if "seeds" in table:
+                seed_list = [int(v) for v in table["seeds"]]
+        check_grid(axes["agents"], axes["rewards"], axes["backends"], axes["robots"])
+        specs = grid_specs(out, axes["agents"], axes["rewards"], axes["backends"],
+                           axes["robots"], seed_list, steps, shlex.split(run_args))  # fmt: skip
+        codes = execute(specs, jobs or max(1, len(os.sched_getaffinity(0))), typer.echo)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    failed = [str(d) for d, code in codes.items() if code != 0]
+    if failed:
+        raise _fail(f"{len(failed)} run(s) failed (see their .log): {', '.join(failed)}")
+    unfinished = [str(s.run_dir) for s in specs if run_state(s) != "finished"]
+    if unfinished:
+        raise _fail(f"not finished: {', '.join(unfinished)}; run the same command again")
+    report([s.run_dir for s in specs], out=out / "report", similarity=False, episodes=1)
+
+
 def parse_seeds(text: str) -> list[int]:
     """``5`` → 0…4; ``0,3,7``; ``2-4`` → 2, 3, 4; combinations ``0-2,7``."""
     text = text.strip()

@@ -1,4 +1,4 @@
-"""``bipedbench reproduce paper``: the paper's reward table as a resumable set of runs.
+"""``bipedbench reproduce paper`` and ``bipedbench sweep``: resumable sets of runs.
 
 One run directory per (method, seed) under a root, ``ROOT/<method>/s<seed>``, each an
 ordinary ``bipedbench run`` directory (so ``eval``, ``rollout``, ``analyze`` and ``report``
@@ -76,6 +76,52 @@ def paper_specs(
                 args += ("--q-error",)
             out.append(RunSpec(name, seed, run_dir, (*args, *(run_args or ())), steps))
     return out
+
+
+def grid_specs(
+    root: Path,
+    agents: list[str],
+    rewards: list[str],
+    backends: list[str],
+    robots: list[str],
+    seeds: list[int],
+    steps: int | None = None,
+    run_args: list[str] | None = None,
+) -> list[RunSpec]:
+    """Every combination as ``ROOT/<agent>-<reward>-<robot>-<backend>/s<seed>`` (``bipedbench
+    sweep``); names are checked by the runs themselves, up front by :func:`check_grid`."""
+    out = []
+    for agent in agents:
+        for reward in rewards:
+            for robot in robots:
+                for backend in backends:
+                    name = f"{agent}-{reward.replace('+', '_')}-{robot}-{backend}"
+                    budget = steps or paper.BUDGET.get(robot, paper.BUDGET["walker2d"])
+                    for seed in seeds:
+                        args = ("--backend", backend, "--robot", robot, "--agent", agent)
+                        args += ("--reward", reward, "--seed", str(seed), "--steps", str(budget))
+                        run_dir = root / name / f"s{seed}"
+                        out.append(RunSpec(name, seed, run_dir, (*args, *(run_args or ())), budget))
+    return out
+
+
+def check_grid(
+    agents: list[str], rewards: list[str], backends: list[str], robots: list[str]
+) -> None:
+    """Unknown agent, reward spec, backend or robot names raise ``ValueError`` before any run."""
+    from bipedbench.agents import get_agent
+    from bipedbench.backends import BACKENDS
+    from bipedbench.rewards.spec import parse_reward_spec
+    from bipedbench.robots.registry import ROBOTS
+
+    for agent in agents:
+        get_agent(agent)
+    for reward in rewards:
+        parse_reward_spec(reward)
+    for backend in backends:
+        BACKENDS.get(backend)
+    for robot in robots:
+        ROBOTS.get(robot)
 
 
 def run_state(spec: RunSpec) -> State:

@@ -107,3 +107,20 @@ def test_report_command_on_runs(tmp_path):
     assert "0/2" in text, "walking seeds"
     bad = runner.invoke(app, ["report", str(tmp_path / "nothing")])
     assert bad.exit_code == 1 and "not a readable run directory" in bad.output
+
+
+def test_sweep_runs_a_grid_resumably(tmp_path):
+    root = tmp_path / "sweep"
+    grid = tmp_path / "grid.toml"
+    grid.write_text('[grid]\nagents = ["td3"]\nrewards = ["paper", "paper_rd"]\nseeds = [0]\n')
+    args = ["sweep", "--grid", str(grid), "--backends", "mujoco", "--steps", "300"]
+    args += ["--out", str(root), "--jobs", "2", "--run-args", TINY]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    dirs = sorted(p.parent.parent.name for p in root.glob("*/s0/summary.json"))
+    assert dirs == ["td3-paper-walker2d-mujoco", "td3-paper_rd-walker2d-mujoco"]
+    assert (root / "report" / "report.md").is_file()
+    again = CliRunner().invoke(app, args)
+    assert again.exit_code == 0 and again.output.count("finished: ") == 2, again.output
+    bad = CliRunner().invoke(app, ["sweep", "--agents", "sac", "--out", str(tmp_path / "b")])
+    assert bad.exit_code == 1 and "unknown agent 'sac'" in bad.output
