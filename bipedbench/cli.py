@@ -769,6 +769,50 @@ def robustness(
 
 
 @app.command()
+def submit(
+    run_dirs: Annotated[list[Path], typer.Argument(help="Finished runs: one method, its seeds.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The .zip to write.")] = Path(
+        "submission.zip"
+    ),
+    description: Annotated[str, typer.Option(help="Free-text description of the method.")] = "",
+    link: Annotated[str, typer.Option(help="A link (paper, code).")] = "",
+) -> None:
+    """Pack a leaderboard submission: submission.json, each seed's actor as safetensors, the
+    sha256 of every file (see leaderboard/README.md)."""
+    from bipedbench.leaderboard.submit import make_submission
+
+    try:
+        sub = make_submission(run_dirs, output, description, link)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    best = ", ".join(f"s{s['seed']} {s['best_return']:.1f}" for s in sub["seeds"])
+    typer.echo(
+        f"wrote {output}: {sub['agent']['name']} + {sub['reward']} on {sub['env']['id']}; "
+        f"best {best}"
+    )
+
+
+leaderboard_app = typer.Typer(help="Verify leaderboard submissions.")
+app.add_typer(leaderboard_app, name="leaderboard")
+
+
+@leaderboard_app.command("verify")
+def leaderboard_verify(
+    archive: Annotated[Path, typer.Argument(help="A submission .zip.")],
+    episodes: Annotated[int, typer.Option(min=1, help="Re-evaluation episodes per seed.")] = 10,
+) -> None:
+    """Check a submission without trusting it (schema, hashes, paths, tensors, re-evaluation)."""
+    from bipedbench.leaderboard.verify import verify
+
+    try:
+        result = verify(archive, episodes)
+    except (ValueError, OSError) as exc:
+        raise _fail(f"rejected: {exc}") from None
+    scores = ", ".join(f"s{k} {v:.1f}" for k, v in sorted(result.reevaluated.items()))
+    typer.echo(f"verified {archive}: {result.submission['env']['id']}, re-evaluated {scores}")
+
+
+@app.command()
 def envs() -> None:
     """List the registered environments."""
     from bipedbench.backends import BACKENDS

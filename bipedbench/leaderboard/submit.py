@@ -1,0 +1,128 @@
+"""``bipedbench submit RUN_DIR... -o submission.zip``: one method, one or more seeds."""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import platform
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import torch
+from safetensors.torch import save as save_safetensors
+
+from bipedbench.training.checkpoint import load_tensors, read_json
+from bipedbench.training.runs import read_run_config
+
+SCHEMA_VERSION = 1
+
+
+class SubmissionError(ValueError):
+    """A run set cannot be submitted, or an archive fails verification (one line, the check)."""
+
+
+def actor_tensors(agent_state: dict[str, Any]) -> dict[str, torch.Tensor]:
+    """The actor of a saved agent state, as a flat name → tensor dict (enough to act)."""
+    actor = agent_state.get("actor")
+    if not isinstance(actor, dict) or not actor:
+        raise SubmissionError("the saved policy has no actor to submit")
+    return {k: v.detach().contiguous().clone() for k, v in actor.items()}
+
+
+def sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def _seed_entry(run_dir: Path) -> tuple[dict[str, Any], bytes, dict[str, Any]]:
+    config = read_run_config(run_dir)
+    saved = read_json(run_dir / "config.json")
+    summary_path = run_dir / "summary.json"
+    if not summary_path.is_file() or read_json(summary_path).get("steps", 0) < config.train.steps:
+        raise SubmissionError(f"{run_dir} has not finished its {config.train.steps} steps")
+    if not (run_dir / "best_policy.pt").is_file():
+        raise SubmissionError(f"{run_dir} has no best_policy.pt (no weights to submit)")
+    best = load_tensors(run_dir / "best_policy.pt")
+    weights = save_safetensors(actor_tensors(best["agent"]))
+    with (run_dir / "evaluations.csv").open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    curve = [[int(r["step"]), float(r["mean_return"])] for r in rows]
+    best_row = max(rows, key=lambda r: float(r["mean_return"]))
+    summary = read_json(summary_path)
+    entry = {
+        "seed": config.train.seed,
+        "weights": f"seed{config.train.seed}.safetensors",
+        "evaluations": curve,
+        "best_return": float(best_row["mean_return"]),
+        "best_step": int(best_row["step"]),
+        "final_return": curve[-1][1],
+        "walks": float(best_row["walks"]) if best_row.get("walks") not in (None, "") else None,
+        "wall_time": summary.get("wall_time"),
+    }
+    return entry, weights, {"config": config, "saved": saved}
+
+
+def make_submission(
+    run_dirs: list[Path], out: Path, description: str = "", link: str = ""
+) -> dict[str, Any]:
+    """Writes ``out`` (a zip) for ``run_dirs``: all one method on one env id and version;
+    refuses unfinished runs, runs without weights, mixed envs or methods and repeated seeds."""
+    if not run_dirs:
+        raise SubmissionError("give at least one run directory")
+    entries, blobs, first = [], {}, None
+    for run_dir in run_dirs:
+        entry, weights, info = _seed_entry(Path(run_dir))
+        config, saved = info["config"], info["saved"]
+        if config.env.env:
+            raise SubmissionError(
+                f"{run_dir} trained on --env {config.env.env}; the board is for robot envs"
+            )
+        key = (saved.get("gym_id"), json.dumps(config.env.env_kwargs, sort_keys=True),
+               config.agent, json.dumps(config.agent_config, sort_keys=True), config.reward,
+               config.train.steps)  # fmt: skip
+        if first is None:
+            first = (key, config, saved)
+        elif key != first[0]:
+            raise SubmissionError(
+                f"{run_dir} differs from {run_dirs[0]} (env, env kwargs, agent, config, reward "
+                "or steps): a submission is one method on one env"
+            )
+        if entry["weights"] in blobs:
+            raise SubmissionError(f"seed {entry['seed']} appears twice")
+        entries.append(entry)
+        blobs[entry["weights"]] = weights
+    _, config, saved = first
+    versions = saved.get("versions", {})
+    submission = {
+        "schema_version": SCHEMA_VERSION,
+        "env": {
+            "id": saved["gym_id"],
+            "robot": config.env.robot,
+            "backend": config.env.backend,
+            "version": config.env.version,
+            "kwargs": config.env.env_kwargs,
+        },
+        "bipedbench": {
+            "version": versions.get("bipedbench", "?"),
+            "git_commit": saved.get("git_commit"),
+        },
+        "agent": {"name": config.agent, "config": config.agent_config},
+        "reward": config.reward,
+        "steps": config.train.steps,
+        "method": {"description": description, "link": link},
+        "hardware": {
+            "machine": platform.machine(),
+            "python": platform.python_version(),
+            "device": saved.get("device"),
+            "threads": saved.get("threads"),
+        },
+        "seeds": sorted(entries, key=lambda e: e["seed"]),
+        "files": {name: sha256(data) for name, data in sorted(blobs.items())},
+    }
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("submission.json", json.dumps(submission, indent=2) + "\n")
+        for name, data in sorted(blobs.items()):
+            zf.writestr(name, data)
+    return submission

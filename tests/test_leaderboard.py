@@ -1,0 +1,188 @@
+"""Leaderboard submissions: a round trip, and every tampered archive rejected by its check."""
+
+from __future__ import annotations
+
+import json
+import pickle
+import zipfile
+from pathlib import Path
+
+import pytest
+import torch
+from safetensors.torch import load as load_st
+from safetensors.torch import save as save_st
+from typer.testing import CliRunner
+
+from bipedbench.cli import app
+from bipedbench.leaderboard import verify as verify_module
+from bipedbench.leaderboard.submit import make_submission, sha256
+from bipedbench.leaderboard.verify import verify
+
+runner = CliRunner()
+SMALL = ["--agent", "td3", "--hidden-sizes", "8,8", "--eval-episodes", "2", "--threads", "1"]
+
+
+def train(out: Path, seed: int, steps: int = 300) -> Path:
+    args = ["run", "--backend", "mujoco", *SMALL, "--seed", str(seed), "--steps", str(steps)]
+    args += ["--start-steps", "150", "--eval-every", "150", "--no-progress", "--out", str(out)]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return out
+
+
+@pytest.fixture(scope="module")
+def archive(tmp_path_factory) -> Path:
+    root = tmp_path_factory.mktemp("lb")
+    runs = [train(root / f"s{seed}", seed) for seed in (0, 1)]
+    out = root / "submission.zip"
+    result = runner.invoke(app, ["submit", *map(str, runs), "-o", str(out), "--description", "t"])
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def rewrite(src: Path, dst: Path, edit_json=None, edit_files=None, extra=None, fix_hashes=False):
+    """A copy of ``src`` with its JSON and/or files edited (optionally re-hashed)."""
+    with zipfile.ZipFile(src) as zf:
+        sub = json.loads(zf.read("submission.json"))
+        files = {n: zf.read(n) for n in zf.namelist() if n != "submission.json"}
+    if edit_files:
+        edit_files(files)
+    if edit_json:
+        edit_json(sub)
+    if fix_hashes:
+        sub["files"] = {n: sha256(d) for n, d in files.items() if n.endswith(".safetensors")}
+    with zipfile.ZipFile(dst, "w") as zf:
+        zf.writestr("submission.json", json.dumps(sub))
+        for n, d in files.items():
+            zf.writestr(n, d)
+        for n, d in (extra or {}).items():
+            zf.writestr(n, d)
+    return dst
+
+
+def test_round_trip_train_submit_verify(archive):
+    result = runner.invoke(app, ["leaderboard", "verify", str(archive)])
+    assert result.exit_code == 0, result.output
+    assert "verified" in result.output and "re-evaluated s0" in result.output
+    with zipfile.ZipFile(archive) as zf:
+        assert sorted(zf.namelist()) == [
+            "seed0.safetensors",
+            "seed1.safetensors",
+            "submission.json",
+        ]
+        sub = json.loads(zf.read("submission.json"))
+    assert sub["env"]["id"] == "bipedbench/Walker2d-mujoco-v1" and sub["reward"] == "paper"
+    assert [s["seed"] for s in sub["seeds"]] == [0, 1]
+    assert sub["seeds"][0]["best_return"] == max(r for _, r in sub["seeds"][0]["evaluations"])
+
+
+def _tensor_edit(change):
+    def edit(files):
+        tensors = load_st(files["seed0.safetensors"])
+        change(tensors)
+        files["seed0.safetensors"] = save_st(tensors)
+
+    return edit
+
+
+def _inflate(sub):
+    sub["seeds"][0]["best_return"] += 500.0
+
+
+def _zip_slip(src: Path, dst: Path) -> Path:
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for n in zin.namelist():
+            zout.writestr(n, zin.read(n))
+        zout.writestr("../evil.txt", b"x")
+    return dst
+
+
+def _first_key(tensors) -> str:
+    return sorted(tensors)[0]
+
+
+TAMPERED = {
+    "changed weight": (
+        lambda src, dst: rewrite(
+            src, dst, edit_files=_tensor_edit(lambda t: t[_first_key(t)].add_(1.0))
+        ),
+        "hashes: sha256 of seed0.safetensors",
+    ),
+    "inflated claim with rewritten hashes": (
+        lambda src, dst: rewrite(src, dst, edit_json=_inflate),
+        "re-evaluation: seed 0 claims",
+    ),
+    "a pickle inside": (
+        lambda src, dst: rewrite(src, dst, extra={"model.pkl": pickle.dumps({"a": 1})}),
+        "files: unexpected file(s) ['model.pkl']",
+    ),
+    "zip-slip path": (_zip_slip, "paths: unsafe path '../evil.txt'"),
+    "wrong tensor shape": (
+        lambda src, dst: rewrite(
+            src,
+            dst,
+            fix_hashes=True,
+            edit_files=_tensor_edit(lambda t: t.__setitem__(_first_key(t), torch.zeros(3, 3))),
+        ),
+        "tensors: seed0.safetensors:",
+    ),
+    "NaN weights": (
+        lambda src, dst: rewrite(
+            src,
+            dst,
+            fix_hashes=True,
+            edit_files=_tensor_edit(lambda t: t[_first_key(t)].fill_(float("nan"))),
+        ),
+        "holds NaN or inf",
+    ),
+    "unknown agent": (
+        lambda src, dst: rewrite(src, dst, edit_json=lambda s: s["agent"].update(name="sac")),
+        "agent: unknown agent 'sac'",
+    ),
+    "missing field": (
+        lambda src, dst: rewrite(src, dst, edit_json=lambda s: s.pop("steps")),
+        "schema: (top level): 'steps' is a required property",
+    ),
+    "another env version": (
+        lambda src, dst: rewrite(
+            src,
+            dst,
+            edit_json=lambda s: s["env"].update(id="bipedbench/Walker2d-mujoco-v9", version="v9"),
+        ),
+        "env: Walker2d has no version 'v9'",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", TAMPERED)
+def test_tampered_archives_are_rejected_by_their_check(archive, tmp_path, case):
+    make, message = TAMPERED[case]
+    bad = make(archive, tmp_path / "bad.zip")
+    result = runner.invoke(app, ["leaderboard", "verify", str(bad), "--episodes", "2"])
+    assert result.exit_code == 1, result.output
+    assert result.output.startswith("error: rejected: ")
+    assert message in result.output, result.output
+
+
+def test_oversized_files_are_rejected(archive, monkeypatch):
+    monkeypatch.setattr(verify_module, "MAX_FILE", 100)
+    with pytest.raises(ValueError, match=r"size: \S+ is \d+ bytes; the limit is 100"):
+        verify(archive)
+
+
+def test_submit_refuses_what_cannot_be_submitted(tmp_path):
+    unfinished = train(tmp_path / "u", 0, steps=300)
+    (unfinished / "summary.json").unlink()
+    with pytest.raises(ValueError, match="has not finished"):
+        make_submission([unfinished], tmp_path / "x.zip")
+    finished = train(tmp_path / "f", 0)
+    other = tmp_path / "o"
+    args = ["run", "--backend", "pybullet", *SMALL, "--steps", "300", "--start-steps", "150",
+            "--eval-every", "150", "--no-progress", "--out", str(other)]  # fmt: skip
+    assert runner.invoke(app, args).exit_code == 0
+    with pytest.raises(ValueError, match="one method on one env"):
+        make_submission([finished, other], tmp_path / "x.zip")
+    (finished / "best_policy.pt").unlink()
+    with pytest.raises(ValueError, match=r"no best_policy\.pt"):
+        make_submission([finished], tmp_path / "x.zip")
+    assert not (tmp_path / "x.zip").exists()
