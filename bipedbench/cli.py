@@ -812,6 +812,24 @@ def leaderboard_verify(
     typer.echo(f"verified {archive}: {result.submission['env']['id']}, re-evaluated {scores}")
 
 
+@leaderboard_app.command("build")
+def leaderboard_build(
+    submissions: Annotated[Path, typer.Option(help="Directory of submission .zip files.")] = Path(
+        "leaderboard/submissions"
+    ),
+    out: Annotated[Path, typer.Option(help="Output directory.")] = Path("leaderboard/site"),
+    episodes: Annotated[int, typer.Option(min=1, help="Re-evaluation episodes per seed.")] = 10,
+) -> None:
+    """Verify every submission and write LEADERBOARD.md, index.html and the figures."""
+    from bipedbench.leaderboard.build import build
+
+    try:
+        path = build(submissions, out, episodes)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    typer.echo(f"wrote {path}, {out / 'index.html'}")
+
+
 @app.command()
 def envs() -> None:
     """List the registered environments."""

@@ -186,3 +186,55 @@ def test_submit_refuses_what_cannot_be_submitted(tmp_path):
     with pytest.raises(ValueError, match=r"no best_policy\.pt"):
         make_submission([finished], tmp_path / "x.zip")
     assert not (tmp_path / "x.zip").exists()
+
+
+@pytest.fixture(scope="module")
+def board(archive, tmp_path_factory):
+    from bipedbench.leaderboard.build import build
+
+    subs = tmp_path_factory.mktemp("subs")
+    (subs / "td3.zip").write_bytes(archive.read_bytes())
+    rewrite(archive, subs / "inflated.zip", edit_json=_inflate)  # rejected: listed as such
+    out = tmp_path_factory.mktemp("site")
+    build(subs, out, episodes=2)
+    return out
+
+
+def test_build_lists_verified_entries_per_env_and_the_rejected(board):
+    text = (board / "LEADERBOARD.md").read_text()
+    assert "## bipedbench/Walker2d-mujoco-v1" in text
+    assert "| TD3 + r^d + r̂^g (t) | 2 |" in text
+    assert "inflated.zip: re-evaluation: seed 0 claims" in text
+    assert "paper: ATD3_RNN" not in text, "the paper's row belongs to the PyBullet Walker2d only"
+    assert (board / "interval_estimates.png").stat().st_size > 5_000
+
+
+def _chromium() -> str | None:
+    import shutil
+
+    return shutil.which("chromium") or shutil.which("chromium-browser")
+
+
+@pytest.mark.skipif(
+    _chromium() is None, reason="no chromium (apt-get install chromium; .ci/run does)"
+)
+def test_the_board_renders_in_headless_chromium(board, tmp_path):
+    import subprocess
+
+    flags = [
+        _chromium(),
+        "--headless=new",
+        "--no-sandbox",
+        "--disable-gpu",
+        "--enable-logging=stderr",
+    ]
+    page = (board / "index.html").resolve().as_uri()
+    dom = subprocess.run([*flags, "--dump-dom", page], capture_output=True, text=True, timeout=120)
+    assert dom.returncode == 0, dom.stderr[-2000:]
+    assert "<table>" in dom.stdout and "TD3 + r^d + r̂^g (t)" in dom.stdout
+    assert "Rejected" in dom.stdout and "inflated.zip" in dom.stdout
+    assert "Uncaught" not in dom.stderr and "CONSOLE" not in dom.stderr, dom.stderr[-2000:]
+    shot = tmp_path / "board.png"
+    done = subprocess.run([*flags, f"--screenshot={shot}", "--window-size=1400,900", page],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0 and shot.stat().st_size > 10_000, done.stderr[-2000:]
