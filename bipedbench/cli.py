@@ -612,10 +612,9 @@ def reproduce_paper(
 ) -> None:
     """Run the paper's table (TD3 + r^d, TD3/ATD3/ATD3_RNN + r^d + r̂^g) at its budget, resumably
     (finished runs are skipped, killed ones resumed), then write ROOT/report/report.md."""
-    import os
     import shlex
 
-    from bipedbench.reproduce import execute, paper_specs, run_state
+    from bipedbench.reproduce import paper_specs
 
     try:
         if executor != "local":
@@ -630,15 +629,9 @@ def reproduce_paper(
             shlex.split(run_args),
             q_error,
         )
-        codes = execute(specs, jobs or max(1, len(os.sched_getaffinity(0))), typer.echo)
+        _execute_run_set(specs, jobs)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
-    failed = [str(d) for d, code in codes.items() if code != 0]
-    if failed:
-        raise _fail(f"{len(failed)} run(s) failed (see their .log): {', '.join(failed)}")
-    unfinished = [str(s.run_dir) for s in specs if run_state(s) != "finished"]
-    if unfinished:
-        raise _fail(f"not finished: {', '.join(unfinished)}; run the same command again")
     dirs = [s.run_dir for s in specs]
     report(dirs, out=out / "report", similarity=True, episodes=similarity_episodes)
 
@@ -666,10 +659,9 @@ def sweep(
     """Run a grid (agents × rewards × backends × robots × seeds) as ROOT/<config>/s<seed> run
     directories, resumably (finished runs skipped, killed ones resumed), then write
     ROOT/report/report.md."""
-    import os
     import shlex
 
-    from bipedbench.reproduce import check_grid, execute, grid_specs, run_state
+    from bipedbench.reproduce import check_grid, grid_specs
 
     def split(text: str) -> list[str]:
         return [t.strip() for t in text.split(",") if t.strip()]
@@ -695,16 +687,26 @@ def sweep(
         check_grid(axes["agents"], axes["rewards"], axes["backends"], axes["robots"])
         specs = grid_specs(out, axes["agents"], axes["rewards"], axes["backends"],
                            axes["robots"], seed_list, steps, shlex.split(run_args))  # fmt: skip
-        codes = execute(specs, jobs or max(1, len(os.sched_getaffinity(0))), typer.echo)
+        _execute_run_set(specs, jobs)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
+    report([s.run_dir for s in specs], out=out / "report", similarity=False, episodes=1)
+
+
+def _execute_run_set(specs, jobs: int) -> None:
+    """Runs ``specs`` with the local executor (``jobs`` at a time, default one per core);
+    ``ValueError`` naming the runs that failed or did not finish."""
+    import os
+
+    from bipedbench.reproduce import execute, run_state
+
+    codes = execute(specs, jobs or max(1, len(os.sched_getaffinity(0))), typer.echo)
     failed = [str(d) for d, code in codes.items() if code != 0]
     if failed:
-        raise _fail(f"{len(failed)} run(s) failed (see their .log): {', '.join(failed)}")
+        raise ConfigError(f"{len(failed)} run(s) failed (see their .log): {', '.join(failed)}")
     unfinished = [str(s.run_dir) for s in specs if run_state(s) != "finished"]
     if unfinished:
-        raise _fail(f"not finished: {', '.join(unfinished)}; run the same command again")
-    report([s.run_dir for s in specs], out=out / "report", similarity=False, episodes=1)
+        raise ConfigError(f"not finished: {', '.join(unfinished)}; run the same command again")
 
 
 def parse_seeds(text: str) -> list[int]:

@@ -199,7 +199,8 @@ def _mean_sd(x: np.ndarray) -> str:
 
 def _paper_row(table: str, width: int) -> list[str] | None:
     """The paper's figures as a labelled reference row, on Roboschool's Walker2d (PyBullet)."""
-    if not table.startswith("bipedbench/Walker2d-pybullet-"):
+    # The paper's env: Roboschool's walker on PyBullet with the paper's joint ranges (no kwargs).
+    if not table.startswith("bipedbench/Walker2d-pybullet-") or "(" in table:
         return None
     ref = paper.REWARD_TABLE["walker2d"]["atd3_rnn_gait"]
     row = ["paper: ATD3_RNN + r^d + r̂^g (reported, not verified)", "5",
@@ -228,8 +229,13 @@ def _interval_figure(rows: list[tuple[str, str, float, float, float]], path: Pat
     from bipedbench.report import _pyplot, _save
 
     plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(8, 0.5 + 0.45 * len(rows)))
-    labels = [f"{label} · {table.removeprefix('bipedbench/')}" for table, label, *_ in rows]
+    fig, ax = plt.subplots(figsize=(11, 1.2 + 0.45 * len(rows)))
+
+    def short(text: str, n: int) -> str:
+        return text if len(text) <= n else text[: n - 1] + "…"
+
+    labels = [f"{short(label, 40)} · {short(table.removeprefix('bipedbench/'), 40)}"
+              for table, label, *_ in rows]  # fmt: skip
     for i, (_, _, p, lo, hi) in enumerate(rows):
         ax.plot([lo, hi], [i, i], lw=6, alpha=0.4, color="tab:blue")
         ax.plot([p], [i], "o", color="tab:blue")
