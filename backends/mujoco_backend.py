@@ -300,7 +300,14 @@ class MujocoBackend:
         if self._renderer is None or self._renderer_size != (width, height):
             if self._renderer is not None:
                 self._renderer.close()
-            self._renderer = mujoco.Renderer(self._model, height, width)
+            try:
+                self._renderer = mujoco.Renderer(self._model, height, width)
+            except (mujoco.FatalError, RuntimeError, AttributeError) as exc:
+                raise RuntimeError(
+                    f"MuJoCo cannot render here ({exc}; MUJOCO_GL={os.environ.get('MUJOCO_GL')}): "
+                    "without a display set MUJOCO_GL=egl before mujoco is first imported (by "
+                    "bipedbench or by gymnasium's own MuJoCo envs)"
+                ) from None
             self._renderer_size = (width, height)
         camera = mujoco.MjvCamera()
         camera.lookat[:] = target

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+import ctypes.util
+import os
 from pathlib import Path
+
+# What importing bipedbench's MuJoCo backend does, done before any test can import mujoco
+# another way (gymnasium's own MuJoCo envs): mujoco picks its GL backend once, at import.
+if not os.environ.get("DISPLAY") and "MUJOCO_GL" not in os.environ:
+    os.environ["MUJOCO_GL"] = "egl" if ctypes.util.find_library("EGL") else "disable"
 
 import gymnasium as gym
 import pytest
