@@ -207,6 +207,7 @@ def test_build_lists_verified_entries_per_env_and_the_rejected(board):
     assert "inflated.zip: re-evaluation: seed 0 claims" in text
     assert "paper: ATD3_RNN" not in text, "the paper's row belongs to the PyBullet Walker2d only"
     assert (board / "interval_estimates.png").stat().st_size > 5_000
+    assert (board / "performance_profiles.png").stat().st_size > 5_000
 
 
 def _chromium() -> str | None:

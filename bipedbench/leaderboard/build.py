@@ -168,8 +168,11 @@ def build(directory: Path, out: Path, episodes: int = 10) -> Path:
             f"<li>{html.escape(r)}</li>" for r in rejected) + "</ul>")  # fmt: skip
     if figure_rows:
         _interval_figure(figure_rows, out / "interval_estimates.png")
+        _profile_figure(tables, out / "performance_profiles.png")
         md += ["![IQM with 95 % CIs](interval_estimates.png)", ""]
+        md += ["![Performance profiles](performance_profiles.png)", ""]
         html_parts.append('<img src="interval_estimates.png" alt="IQM with 95 % CIs">')
+        html_parts.append('<img src="performance_profiles.png" alt="Performance profiles">')
     (out / "LEADERBOARD.md").write_text("\n".join(md))
     page = (
         "<!doctype html><html><head><meta charset='utf-8'><title>bipedbench leaderboard</title>"
@@ -244,4 +247,30 @@ def _interval_figure(rows: list[tuple[str, str, float, float, float]], path: Pat
     ax.grid(axis="x", alpha=0.3)
     if not all(math.isfinite(p) for _, _, p, _, _ in rows):
         ax.set_title("(some entries have no finite IQM)")
+    _save(fig, path)
+
+
+def _profile_figure(tables: dict[str, list[Entry]], path: Path) -> None:
+    """Performance profiles (rliable): the fraction of a method's seeds whose re-evaluated
+    return, normalised by the table's best seed, exceeds τ; one panel per table."""
+    from rliable import library as rly
+
+    from bipedbench.report import _pyplot, _save
+
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(tables), figsize=(6 * len(tables), 3.6), squeeze=False)
+    taus = np.linspace(0.0, 1.05, 106)
+    for ax, (table, rows) in zip(axes[0], sorted(tables.items()), strict=True):
+        best = max(float(np.max(e.verified)) for e in rows) or 1.0
+        scores = {e.label: (e.verified / best).reshape(-1, 1) for e in rows}
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", FutureWarning)
+            profiles, _ = rly.create_performance_profile(scores, taus)
+        for label, profile in profiles.items():
+            ax.plot(taus, profile, label=label if len(label) <= 40 else label[:39] + "…")
+        ax.set_title(table.removeprefix("bipedbench/"), fontsize=9)
+        ax.set_xlabel("normalised return τ")
+        ax.set_ylabel("fraction of seeds > τ")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
     _save(fig, path)
