@@ -251,7 +251,11 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         perturbation: Perturbation | dict[str, Any] | None = None,
         **model_kwargs: Any,
     ) -> None:
-        self.perturbation = Perturbation.from_value(perturbation)
+        self.perturbation = p = Perturbation.from_value(perturbation)
+        # Decided once: the step itself only pays for the run-time perturbations it has.
+        self._perturbs_actions = bool(
+            p.action_noise > 0 or p.action_latency or (p.push_impulse and p.push_steps)
+        )
         if render_mode not in (None, *self.metadata["render_modes"]):
             modes = ", ".join(self.metadata["render_modes"])
             raise ValueError(f"render_mode must be None or one of {modes}, got {render_mode!r}")
@@ -334,7 +338,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
                 stacklevel=2,
             )
         a = validate_action(action)
-        if not self.perturbation.is_identity:
+        if self._perturbs_actions:
             a = self._perturb_action(a)
         state = self.backend.step(self.task.action_signs(a))
         self._state = state

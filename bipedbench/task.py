@@ -107,7 +107,7 @@ class WalkTask:
     def reset(self, state: BipedState) -> np.ndarray:
         """Starts an episode from ``state``; returns the first observation."""
         self.z0 = float(state.torso_pos[2])
-        self.potential = self._potential_of(state)
+        self.potential = self._potential_of(self._position_xy(state))
         if self.config.contacts_observed_late:
             self.observed_contacts = np.zeros(2)
         return self.observation(state)
@@ -140,7 +140,8 @@ class WalkTask:
         Advances the progress potential, so call it once per environment step.
         """
         joint_pos_norm, joint_speed = self._observed_joints(state)
-        potential = self._potential_of(state)
+        xy = self._position_xy(state)  # once: the potential and the target angle share it
+        potential = self._potential_of(xy)
         progress = potential - self.potential
         self.potential = potential
         terms = default_reward_terms(
@@ -153,15 +154,19 @@ class WalkTask:
             feet_other_contacts=int(state.foot_other_contact.sum()),
             params=self.config.reward,
         )
-        obs = self._observation(state, joint_pos_norm, joint_speed)
+        obs = self._observation(state, joint_pos_norm, joint_speed, xy)
         if self.config.contacts_observed_late:
             self.observed_contacts = state.foot_contact.astype(float)
         return obs, terms
 
     def _observation(
-        self, state: BipedState, joint_pos_norm: np.ndarray, joint_speed: np.ndarray
+        self,
+        state: BipedState,
+        joint_pos_norm: np.ndarray,
+        joint_speed: np.ndarray,
+        xy: tuple[float, float] | None = None,
     ) -> np.ndarray:
-        x, y = self._position_xy(state)
+        x, y = self._position_xy(state) if xy is None else xy
         z = state.torso_pos[2]
         roll, pitch, yaw = state.torso_rpy
         target_angle = math.atan2(-y, self.config.target_distance - x) - yaw
@@ -199,7 +204,8 @@ class WalkTask:
         points = state.site_pos[self.progress_site_index]
         return float(points[:, 0].mean()), float(points[:, 1].mean())
 
-    def _potential_of(self, state: BipedState) -> float:
-        """−(distance to the target) / dt: its change per step is the progress term."""
-        x, y = self._position_xy(state)
+    def _potential_of(self, xy: tuple[float, float]) -> float:
+        """−(distance to the target) / dt at position ``xy``: its change per step is the
+        progress term."""
+        x, y = xy
         return -math.hypot(self.config.target_distance - x, y) / self.control_dt
