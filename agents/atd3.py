@@ -15,17 +15,18 @@ from typing import Any, ClassVar
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from bipedbench.agents.common import (
     Batch,
     MLPActor,
     MLPCritic,
+    batch_mean,
     check_hyperparameters,
     frozen,
     load_modules_state,
     make_adam,
     modules_state,
+    mse,
     obs_tensor,
     soft_update,
     target_policy_action,
@@ -64,18 +65,19 @@ def atd3_critic_loss(
     q1: torch.Tensor, q2: torch.Tensor, y: torch.Tensor, beta: float
 ) -> torch.Tensor:
     """MSE(Q1, y) + MSE(Q2, y) − β·MSE(Q1, Q2); the last term reaches both critics."""
-    return F.mse_loss(q1, y) + F.mse_loss(q2, y) - beta * F.mse_loss(q1, q2)
+    return mse(q1, y) + mse(q2, y) - beta * mse(q1, q2)
 
 
 def atd3_actor_loss(q1_pi: torch.Tensor, q2_pi: torch.Tensor) -> torch.Tensor:
     """−mean (Q1 + Q2)/2 at (s, π(s)): the actor maximises the mean of both critics."""
-    return -(0.5 * (q1_pi + q2_pi)).mean()
+    return -batch_mean(0.5 * (q1_pi + q2_pi))
 
 
 class ATD3:
     """ATD3: TD3 with adversarial critics (−β·MSE(Q1, Q2)) and a mean-Q actor; MLPs."""
 
     config_class: ClassVar[type] = ATD3Config
+    seed_batching: ClassVar[bool] = True  # `bipedbench run --seeds`: agents/seed_stack.py
 
     def __init__(
         self, obs_dim: int, act_dim: int, config: ATD3Config, device: torch.device
@@ -112,7 +114,7 @@ class ATD3:
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         # MLPs see the newest observation of each window.
-        return atd3_update(self, batch, batch.obs[:, -1], batch.next_obs[:, -1])
+        return atd3_update(self, batch, batch.obs[..., -1, :], batch.next_obs[..., -1, :])
 
     def state_dict(self) -> dict[str, Any]:
         return {**modules_state(self, _MODULES), "updates": self.updates}
@@ -134,7 +136,7 @@ def atd3_update(
     cfg = agent.config
     with torch.no_grad():
         next_action = target_policy_action(
-            agent.actor_target, next_obs, batch.action, cfg.policy_noise, cfg.noise_clip
+            agent.actor_target, next_obs, batch, cfg.policy_noise, cfg.noise_clip
         )
         y = td3_target(
             batch.reward,
@@ -146,12 +148,12 @@ def atd3_update(
     q1, q2 = agent.q1(obs, batch.action), agent.q2(obs, batch.action)
     critic_loss = atd3_critic_loss(q1, q2, y, cfg.beta)
     agent.critic_opt.zero_grad(set_to_none=True)
-    critic_loss.backward()
+    critic_loss.sum().backward()  # the sum over seeds, if stacked: each seed's own gradient
     agent.critic_opt.step()
     metrics = {
         "critic_loss": critic_loss.detach(),
-        "q_mean": (0.5 * (q1 + q2)).detach().mean(),
-        "q_gap": (q1 - q2).detach().abs().mean(),
+        "q_mean": batch_mean((0.5 * (q1 + q2)).detach()),
+        "q_gap": batch_mean((q1 - q2).detach().abs()),
     }
 
     agent.updates += 1
@@ -160,7 +162,7 @@ def atd3_update(
             pi = agent.actor(obs)
             actor_loss = atd3_actor_loss(agent.q1(obs, pi), agent.q2(obs, pi))
             agent.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
+            actor_loss.sum().backward()
         agent.actor_opt.step()
         soft_update(agent.actor_target, agent.actor, cfg.tau)
         soft_update(agent.q1_target, agent.q1, cfg.tau)

@@ -21,13 +21,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 from torch import nn
 
 from bipedbench.agents.atd3 import atd3_update
 from bipedbench.agents.common import (
     Batch,
     check_hyperparameters,
+    linear,
     load_modules_state,
     make_adam,
     modules_state,
@@ -80,14 +80,14 @@ def gru_last(gru: nn.GRU, obs: torch.Tensor) -> torch.Tensor:
     own input. (One ``(B, T, 3H)`` projection sliced per step is slower on a CPU: autograd
     turns each slice's gradient into a zero-filled ``(B, T, 3H)`` buffer and adds them up.)
     """
-    steps = obs.unbind(1)
-    b_hr, b_hz, b_hn = gru.bias_hh_l0.chunk(3)
-    i_r, i_z, i_n = F.linear(steps[0], gru.weight_ih_l0, gru.bias_ih_l0).chunk(3, dim=-1)
+    steps = obs.unbind(-2)
+    b_hr, b_hz, b_hn = gru.bias_hh_l0.chunk(3, dim=-1)
+    i_r, i_z, i_n = linear(steps[0], gru.weight_ih_l0, gru.bias_ih_l0).chunk(3, dim=-1)
     r, z = torch.sigmoid(i_r + b_hr), torch.sigmoid(i_z + b_hz)
     h = (1.0 - z) * torch.tanh(i_n + r * b_hn)
     for x in steps[1:]:
-        i_r, i_z, i_n = F.linear(x, gru.weight_ih_l0, gru.bias_ih_l0).chunk(3, dim=-1)
-        h_r, h_z, h_n = F.linear(h, gru.weight_hh_l0, gru.bias_hh_l0).chunk(3, dim=-1)
+        i_r, i_z, i_n = linear(x, gru.weight_ih_l0, gru.bias_ih_l0).chunk(3, dim=-1)
+        h_r, h_z, h_n = linear(h, gru.weight_hh_l0, gru.bias_hh_l0).chunk(3, dim=-1)
         r, z = torch.sigmoid(i_r + h_r), torch.sigmoid(i_z + h_z)
         h = (1.0 - z) * torch.tanh(i_n + r * h_n) + z * h
     return h
@@ -127,6 +127,7 @@ class ATD3RNN:
     """ATD3_RNN: ATD3 losses with GRU actor and critics on windows of T observations."""
 
     config_class: ClassVar[type] = ATD3RNNConfig
+    seed_batching: ClassVar[bool] = True  # `bipedbench run --seeds`: agents/seed_stack.py
 
     def __init__(
         self, obs_dim: int, act_dim: int, config: ATD3RNNConfig, device: torch.device

@@ -14,6 +14,7 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from torch import nn
 from torch.optim import optimizer as torch_optimizer
 
@@ -21,6 +22,10 @@ from torch.optim import optimizer as torch_optimizer
 @dataclass
 class Batch:
     """A minibatch of transitions on the agent's device.
+
+    Seed-stacked updates (:mod:`bipedbench.agents.seed_stack`) give every field a leading
+    seed dimension ``N``; agents index from the end (``obs[..., -1, :]``) and reduce over the
+    batch with :func:`batch_mean` / :func:`mse`, so one update serves both.
 
     Attributes:
         obs: ``(B, T, obs_dim)`` windows of observations ending at s (T = the agent's window).
@@ -35,6 +40,10 @@ class Batch:
     reward: torch.Tensor
     next_obs: torch.Tensor
     not_done: torch.Tensor
+    smoothing_noise: torch.Tensor | None = None
+    """Standard normal draws shaped like ``action`` for TD3's target policy smoothing, or
+    ``None``: drawn inside the update from torch's global generator. Seed-stacked updates
+    (:mod:`bipedbench.agents.seed_stack`) pass them in, each seed's from its own generator."""
 
 
 @runtime_checkable
@@ -286,20 +295,53 @@ def frozen(params: Sequence[nn.Parameter]) -> Iterator[None]:
 
 @torch.no_grad()
 def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
-    """θ′ ← τ·θ + (1 − τ)·θ′ for every parameter, in one fused call."""
+    """θ′ ← τ·θ + (1 − τ)·θ′ for every parameter, in one fused call.
+
+    Seed-stacked networks carry their :class:`~bipedbench.agents.seed_stack.SeedStack`
+    (``target.seed_stack``), which leaves the seeds that sit out this update unchanged.
+    """
+    stack = getattr(target, "seed_stack", None)
+    if stack is not None:
+        stack.soft_update(target, source, tau)
+        return
     torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
 
 
 def target_policy_action(
     actor_target: nn.Module,
     next_obs: torch.Tensor,
-    action_like: torch.Tensor,
+    batch: Batch,
     policy_noise: float,
     noise_clip: float,
 ) -> torch.Tensor:
     """TD3's target policy smoothing: π′(s′) + clip(N(0, σ), −c, c), clipped to [−1, 1]."""
-    noise = (torch.randn_like(action_like) * policy_noise).clamp(-noise_clip, noise_clip)
+    unit = batch.smoothing_noise
+    if unit is None:
+        unit = torch.randn_like(batch.action)
+    noise = (unit * policy_noise).clamp(-noise_clip, noise_clip)
     return (actor_target(next_obs) + noise).clamp(-1.0, 1.0)
+
+
+def batch_mean(x: torch.Tensor) -> torch.Tensor:
+    """Mean over the batch (last) dimension: a scalar, or one per seed for ``(N, B)``."""
+    return x.mean() if x.dim() == 1 else x.mean(-1)
+
+
+def mse(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """Mean squared error over the batch (last) dimension, like :func:`batch_mean`."""
+    if a.dim() == 1:
+        return F.mse_loss(a, b)
+    return F.mse_loss(a, b, reduction="none").mean(-1)
+
+
+def linear(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+    """``F.linear``, also for seed-stacked weights ``(N, out, in)`` / biases ``(N, 1, out)``
+    on inputs ``(N, ..., in)`` (one batched matmul for all seeds)."""
+    if weight.dim() == 2:
+        return F.linear(x, weight, bias)
+    n, out, inp = weight.shape
+    y = torch.baddbmm(bias, x.reshape(n, -1, inp), weight.transpose(1, 2))
+    return y.view(*x.shape[:-1], out)
 
 
 def obs_tensor(obs_window: np.ndarray, device: torch.device) -> torch.Tensor:

@@ -15,17 +15,18 @@ from typing import Any, ClassVar
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 from bipedbench.agents.common import (
     Batch,
     MLPActor,
     MLPCritic,
+    batch_mean,
     check_hyperparameters,
     frozen,
     load_modules_state,
     make_adam,
     modules_state,
+    mse,
     obs_tensor,
     soft_update,
     target_policy_action,
@@ -69,19 +70,20 @@ def td3_target(
 
 
 def td3_critic_loss(q1: torch.Tensor, q2: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-    """MSE(Q1, y) + MSE(Q2, y)."""
-    return F.mse_loss(q1, y) + F.mse_loss(q2, y)
+    """MSE(Q1, y) + MSE(Q2, y) (one per seed for seed-stacked inputs)."""
+    return mse(q1, y) + mse(q2, y)
 
 
 def td3_actor_loss(q1_pi: torch.Tensor) -> torch.Tensor:
     """−mean Q1(s, π(s)): the actor maximises the first critic only."""
-    return -q1_pi.mean()
+    return -batch_mean(q1_pi)
 
 
 class TD3:
     """TD3: twin critics, min target, delayed actor on Q1; 400-300 MLPs."""
 
     config_class: ClassVar[type] = TD3Config
+    seed_batching: ClassVar[bool] = True  # `bipedbench run --seeds`: agents/seed_stack.py
 
     def __init__(self, obs_dim: int, act_dim: int, config: TD3Config, device: torch.device) -> None:
         self.config = config
@@ -112,10 +114,10 @@ class TD3:
 
     def update(self, batch: Batch) -> dict[str, torch.Tensor]:
         cfg = self.config
-        obs, next_obs = batch.obs[:, -1], batch.next_obs[:, -1]
+        obs, next_obs = batch.obs[..., -1, :], batch.next_obs[..., -1, :]
         with torch.no_grad():
             next_action = target_policy_action(
-                self.actor_target, next_obs, batch.action, cfg.policy_noise, cfg.noise_clip
+                self.actor_target, next_obs, batch, cfg.policy_noise, cfg.noise_clip
             )
             y = td3_target(
                 batch.reward,
@@ -127,16 +129,16 @@ class TD3:
         q1, q2 = self.q1(obs, batch.action), self.q2(obs, batch.action)
         critic_loss = td3_critic_loss(q1, q2, y)
         self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
+        critic_loss.sum().backward()  # the sum over seeds, if stacked: each seed's own gradient
         self.critic_opt.step()
-        metrics = {"critic_loss": critic_loss.detach(), "q_mean": q1.detach().mean()}
+        metrics = {"critic_loss": critic_loss.detach(), "q_mean": batch_mean(q1.detach())}
 
         self.updates += 1
         if self.updates % cfg.policy_delay == 0:
             with frozen(self.critic_params):
                 actor_loss = td3_actor_loss(self.q1(obs, self.actor(obs)))
                 self.actor_opt.zero_grad(set_to_none=True)
-                actor_loss.backward()
+                actor_loss.sum().backward()
             self.actor_opt.step()
             soft_update(self.actor_target, self.actor, cfg.tau)
             soft_update(self.q1_target, self.q1, cfg.tau)

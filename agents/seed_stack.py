@@ -1,0 +1,328 @@
+"""Seed stacking: N independent copies of one agent, updated by one batched call.
+
+``bipedbench run --seeds 0-4`` trains N seeds in one process. Each seed is built exactly as a
+single-seed run builds it (its own ``torch.manual_seed``, networks, optimisers); then
+:class:`SeedStack` gathers the N agents into one *stacked* agent of the same class whose
+linear layers hold ``(N, out, in)`` weights (:class:`SeedLinear`, one ``baddbmm`` for all
+seeds) and whose optimisers are one masked Adam over every seed (:class:`SeedAdam`). The
+agent's own ``update`` runs unchanged on batches with a leading seed dimension: its losses
+are per seed (:func:`~bipedbench.agents.common.mse`) and summed, so each seed's parameters get
+exactly their own seed's gradient.
+
+The per-seed agents stay usable: their parameters become views of the stacked ones, so
+acting, evaluating and ``state_dict()`` (via :meth:`SeedStack.seed_state_dict`, which also
+writes the optimiser state back) see the current weights; a seed's checkpoint is the same
+file a single-seed run writes.
+
+Which seeds an update touches is a mask (:meth:`SeedStack.set_active`): a masked seed's
+parameters, optimiser state and target networks do not move, and it draws no smoothing
+noise, so a seed that has fewer updates pending is untouched while the others go on.
+
+An agent opts in with ``seed_batching = True`` when its networks are built from
+``nn.Linear``, single-layer ``nn.GRU`` parameter holders (read through
+:func:`~bipedbench.agents.common.linear`) and parameter-free modules; its optimisers are
+Adam without weight decay; its update indexes observations from the end, reduces with
+``batch_mean``/``mse``, calls ``.sum().backward()``, draws smoothing noise through
+``target_policy_action`` and moves targets with ``soft_update``; and it counts updates in
+an int ``updates`` (policy delay: ``config.policy_delay``). CONTRIBUTING.md has the list.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from typing import Any
+
+import torch
+from torch import nn
+
+from bipedbench.agents.common import linear
+
+
+class SeedStackError(ValueError):
+    """The agent cannot be seed-stacked (it does not follow the contract above)."""
+
+
+class SeedLinear(nn.Module):
+    """N ``nn.Linear`` layers as one: weight ``(N, out, in)``, bias ``(N, 1, out)``."""
+
+    def __init__(self, layers: Sequence[nn.Linear]) -> None:
+        super().__init__()
+        if any(layer.bias is None for layer in layers):
+            raise SeedStackError("seed stacking needs nn.Linear layers with a bias")
+        self.weight = nn.Parameter(torch.stack([layer.weight.detach() for layer in layers]))
+        self.bias = nn.Parameter(torch.stack([layer.bias.detach()[None] for layer in layers]))
+        self.weight.requires_grad_(layers[0].weight.requires_grad)
+        self.bias.requires_grad_(layers[0].bias.requires_grad)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return linear(x, self.weight, self.bias)
+
+
+class SeedGRU(nn.Module):
+    """N single-layer ``nn.GRU`` parameter holders (``gru_last`` reads the parameters)."""
+
+    NAMES = ("weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0")
+
+    def __init__(self, grus: Sequence[nn.GRU]) -> None:
+        super().__init__()
+        g = grus[0]
+        if g.num_layers != 1 or g.bidirectional or not g.bias or not g.batch_first:
+            raise SeedStackError("seed stacking needs single-layer, batch-first GRUs with biases")
+        for name in self.NAMES:
+            parts = [getattr(gru, name).detach() for gru in grus]
+            if name.startswith("bias"):
+                parts = [p[None] for p in parts]
+            param = nn.Parameter(torch.stack(parts))
+            param.requires_grad_(getattr(g, name).requires_grad)
+            setattr(self, name, param)
+
+
+def _stack_module(modules: Sequence[nn.Module]) -> nn.Module:
+    first = modules[0]
+    if type(first) is nn.Linear:
+        return SeedLinear(modules)  # type: ignore[arg-type]
+    if type(first) is nn.GRU:
+        return SeedGRU(modules)  # type: ignore[arg-type]
+    if first._parameters or first._buffers:
+        raise SeedStackError(
+            f"{type(first).__name__} holds its own parameters or buffers; seed stacking knows "
+            "nn.Linear and nn.GRU (build networks from those)"
+        )
+    stacked = copy.copy(first)
+    stacked.__dict__ = dict(first.__dict__)
+    stacked._parameters, stacked._buffers = {}, {}
+    stacked._modules = {
+        name: _stack_module([m._modules[name] for m in modules])  # type: ignore[misc]
+        for name in first._modules
+    }
+    return stacked
+
+
+class SeedAdam:
+    """Adam over seed-stacked parameters with one step counter per seed and a seed mask.
+
+    The stacked parameters live in one flat ``(N, P)`` buffer (they are views of it), so a
+    step is a handful of tensor operations whatever the number of layers: the gradients
+    are concatenated into ``(N, P)``, then Adam's update is applied where the stack's
+    ``active`` mask is 1 (the same arithmetic as torch's fused Adam, up to rounding).
+    """
+
+    def __init__(
+        self,
+        stack: SeedStack,
+        params: list[nn.Parameter],
+        singles: Sequence[torch.optim.Optimizer],
+        single_params: Sequence[Sequence[nn.Parameter]],
+    ) -> None:
+        group = singles[0].param_groups
+        if len(group) != 1:
+            raise SeedStackError("seed stacking needs optimisers with one parameter group")
+        g = group[0]
+        if g.get("weight_decay", 0) or g.get("amsgrad") or g.get("maximize"):
+            raise SeedStackError("seed stacking supports Adam without weight decay/amsgrad")
+        if not isinstance(singles[0], torch.optim.Adam):
+            raise SeedStackError(f"seed stacking supports Adam, not {type(singles[0]).__name__}")
+        self.stack, self.params = stack, params
+        self.lr, (self.beta1, self.beta2), self.eps = float(g["lr"]), g["betas"], float(g["eps"])
+        self.singles, self.single_params = list(singles), [list(p) for p in single_params]
+        n, device = stack.n, params[0].device
+        self.sizes = [p[0].numel() for p in params]
+        self.flat = torch.zeros(n, sum(self.sizes), device=device, dtype=params[0].dtype)
+        self.exp_avg = torch.zeros_like(self.flat)
+        self.exp_avg_sq = torch.zeros_like(self.flat)
+        self.steps = torch.zeros(n, device=device, dtype=params[0].dtype)
+        offset = 0
+        for p, size in zip(params, self.sizes, strict=True):
+            view = self.flat[:, offset : offset + size].view(p.shape)
+            view.copy_(p.detach())
+            p.data = view  # the parameter now lives in the flat buffer
+            offset += size
+        for k, opt in enumerate(self.singles):
+            self._gather(k, opt)
+
+    def _slices(self, buffer: torch.Tensor, k: int) -> list[torch.Tensor]:
+        out, offset = [], 0
+        for p, size in zip(self.params, self.sizes, strict=True):
+            out.append(buffer[k, offset : offset + size].view(p.shape[1:]))
+            offset += size
+        return out
+
+    def _gather(self, k: int, opt: torch.optim.Optimizer) -> None:
+        """Seed ``k``'s Adam state (step, moments) from its own optimiser."""
+        state = [opt.state.get(p, {}) for p in self.single_params[k]]
+        if not any(state):
+            return
+        steps = {float(s["step"]) for s in state}
+        if len(steps) != 1:
+            raise SeedStackError("seed stacking needs one step count for all of an optimiser")
+        self.steps[k] = steps.pop()
+        for key, buffer in (("exp_avg", self.exp_avg), ("exp_avg_sq", self.exp_avg_sq)):
+            for view, s in zip(self._slices(buffer, k), state, strict=True):
+                view.copy_(s[key].reshape(view.shape))
+
+    def scatter(self, k: int) -> None:
+        """Writes seed ``k``'s Adam state into its own optimiser (for its checkpoint)."""
+        opt = self.singles[k]
+        if float(self.steps[k]) == 0:
+            opt.state.clear()
+            return
+        fused = bool(opt.param_groups[0].get("fused"))
+        step = self.steps[k].detach().clone().to(self.flat.device if fused else "cpu")
+        params = self.single_params[k]
+        for p, m, v in zip(
+            params, self._slices(self.exp_avg, k), self._slices(self.exp_avg_sq, k), strict=True
+        ):
+            opt.state[p] = {
+                "step": step.clone(),
+                "exp_avg": m.reshape(p.shape).clone(),
+                "exp_avg_sq": v.reshape(p.shape).clone(),
+            }
+        if hasattr(opt, "_cached"):  # LeanFusedAdam: its cached lists point at old state
+            opt._cached = opt._steps = None  # type: ignore[attr-defined]
+
+    def zero_grad(self, set_to_none: bool = True) -> None:
+        for p in self.params:
+            p.grad = None
+
+    @torch.no_grad()
+    def step(self) -> None:
+        active = self.stack.active.to(self.flat.dtype)  # (N,) 1.0: the seed takes this step
+        grads = [
+            torch.zeros_like(p).reshape(self.stack.n, -1)
+            if p.grad is None
+            else p.grad.reshape(self.stack.n, -1)
+            for p in self.params
+        ]
+        g = torch.cat(grads, dim=1)
+        self.steps.add_(active)
+        safe = self.steps.clamp(min=1.0)
+        bias1 = 1.0 - torch.pow(self.beta1, safe)
+        bias2_sqrt = (1.0 - torch.pow(self.beta2, safe)).sqrt_()
+        on = active[:, None]
+        self.exp_avg.lerp_(g, on * (1.0 - self.beta1))
+        self.exp_avg_sq.mul_(1.0 - on * (1.0 - self.beta2)).addcmul_(g, g * (on * (1 - self.beta2)))
+        denom = (self.exp_avg_sq.sqrt() / bias2_sqrt[:, None]).add_(self.eps)
+        self.flat.addcdiv_(self.exp_avg * (on * self.lr / bias1[:, None]), denom, value=-1.0)
+
+
+class SeedStack:
+    """N agents of one class, stacked for batched updates (see the module docstring).
+
+    Args:
+        agents: the per-seed agents, fully built (and restored, when resuming).
+    """
+
+    def __init__(self, agents: Sequence[Any]) -> None:
+        if not agents:
+            raise SeedStackError("seed stacking needs at least one agent")
+        cls = type(agents[0])
+        if not getattr(cls, "seed_batching", False):
+            raise SeedStackError(
+                f"agent class {cls.__name__} does not declare seed_batching = True; run its "
+                "seeds one by one (bipedbench sweep), or make it stackable (CONTRIBUTING.md)"
+            )
+        if any(type(a) is not cls for a in agents):
+            raise SeedStackError("seed stacking needs agents of one class")
+        self.n = len(agents)
+        self.seeds = list(agents)
+        first = agents[0]
+        self.device = torch.device(first.device)
+        self.active = torch.ones(self.n, device=self.device)
+        self.delay = int(getattr(first.config, "policy_delay", 1))
+        self.updates = [int(a.updates) for a in agents]
+        stacked = copy.copy(first)
+        stacked.__dict__ = dict(first.__dict__)
+        self.modules: dict[str, nn.Module] = {}
+        mapping: dict[int, nn.Parameter] = {}  # id(agent 0's parameter) → stacked parameter
+        self._views: list[tuple[nn.Parameter, list[nn.Parameter]]] = []
+        for name, value in first.__dict__.items():
+            if isinstance(value, nn.Module):
+                module = _stack_module([getattr(a, name) for a in agents]).to(self.device)
+                module.seed_stack = self  # type: ignore[assignment]  # read by soft_update
+                self.modules[name] = module
+                setattr(stacked, name, module)
+                for pname, param in module.named_parameters():
+                    singles = [getattr(a, name).get_parameter(pname) for a in agents]
+                    mapping[id(singles[0])] = param
+                    self._views.append((param, singles))
+        self.optimizers: dict[str, SeedAdam] = {}
+        for name, value in first.__dict__.items():
+            if isinstance(value, torch.optim.Optimizer):
+                params0 = value.param_groups[0]["params"]
+                try:
+                    params = [mapping[id(p)] for p in params0]
+                except KeyError:
+                    raise SeedStackError(
+                        f"optimiser {name} holds parameters of no network"
+                    ) from None
+                singles = [getattr(a, name) for a in agents]
+                # each seed's optimiser lists its parameters in agent 0's order
+                single_params = [opt.param_groups[0]["params"] for opt in singles]
+                seed_adam = SeedAdam(self, params, singles, single_params)
+                self.optimizers[name] = seed_adam
+                setattr(stacked, name, seed_adam)
+            elif (
+                isinstance(value, list | tuple)
+                and value
+                and all(isinstance(p, nn.Parameter) for p in value)
+            ):
+                setattr(stacked, name, type(value)(mapping[id(p)] for p in value))
+        self.agent = stacked
+        # Each seed's parameters become views of the stacked ones (optimised in place).
+        for param, singles in self._views:
+            for k, single in enumerate(singles):
+                single.data = param.data[k].view(single.shape)
+
+    # --- the update -------------------------------------------------------------------
+    def offsets(self) -> list[int]:
+        """Iterations each seed waits before its first update of a round, so that every
+        seed's delayed (actor) updates fall on the same iterations: the stacked agent's
+        counter starts each round at 0 and seed k at ``updates_k``."""
+        return [u % self.delay for u in self.updates]
+
+    def begin_round(self) -> None:
+        self.agent.updates = 0
+
+    def set_active(self, mask: torch.Tensor) -> None:
+        """``mask`` ``(N,)``: 1.0 for the seeds that take the next update, 0.0 otherwise."""
+        self.active = mask
+
+    def end_round(self, counts: Sequence[int]) -> None:
+        """Adds each seed's number of updates of the round to its own counter."""
+        self.updates = [u + c for u, c in zip(self.updates, counts, strict=True)]
+
+    @torch.no_grad()
+    def soft_update(self, target: nn.Module, source: nn.Module, tau: float) -> None:
+        """θ′ ← θ′ + τ·(θ − θ′) for the active seeds only."""
+        for t, s in zip(target.parameters(), source.parameters(), strict=True):
+            weight = (self.active.to(t.dtype) * tau).view(-1, *([1] * (t.dim() - 1)))
+            t.lerp_(s, weight)
+
+    # --- per-seed state ---------------------------------------------------------------
+    def seed_state_dict(self, k: int) -> dict[str, Any]:
+        """Seed ``k``'s agent state, the same as a single-seed run's (tensors cloned)."""
+        for opt in self.optimizers.values():
+            opt.scatter(k)
+        agent = self.seeds[k]
+        agent.updates = self.updates[k]
+        return _cloned(agent.state_dict())
+
+
+def _cloned(value: Any) -> Any:
+    """Deep copy of a state dict; tensors cloned (views of the stack would save all seeds)."""
+    if isinstance(value, torch.Tensor):
+        return value.detach().clone()
+    if isinstance(value, dict):
+        return {k: _cloned(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_cloned(v) for v in value]
+    return value
+
+
+def masked_rounds(counts: Sequence[int], offsets: Sequence[int]) -> int:
+    """Iterations a round needs: the longest ``offset + count``."""
+    return max((o + c for o, c in zip(offsets, counts, strict=True) if c), default=0)
+
+
+__all__ = ["SeedAdam", "SeedGRU", "SeedLinear", "SeedStack", "SeedStackError", "masked_rounds"]
