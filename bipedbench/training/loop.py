@@ -22,7 +22,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator, Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -153,6 +153,19 @@ class LoopState:
     last_eval: float | None = None
 
 
+@dataclass
+class Played:
+    """One episode played with the frozen policy, its updates not yet done."""
+
+    ids: list[int]
+    """Buffer id of each transition of the episode."""
+    totals: dict[str, float]
+    """Training and env return, and each reward term's total."""
+    done: bool = False
+    """Whether the episode ended (False: the step budget ran out first)."""
+    t_start: float = field(default_factory=time.perf_counter)
+
+
 class Trainer:
     """Builds everything a run needs from a :class:`RunConfig`; nothing is written yet.
 
@@ -227,6 +240,10 @@ class Trainer:
             self.q_rng = np.random.default_rng([train.seed, 3])
         self.state = LoopState()
         self.run_dir: Path | None = None
+        # A seed of a batched run (training/batched.py) draws its updates' noise from its
+        # own generator, which its checkpoints save instead of torch's global one.
+        self.update_generator: torch.Generator | None = None
+        self.log_prefix = ""
 
     def _check_q_error(self) -> None:
         problems = []
@@ -326,6 +343,10 @@ class Trainer:
         }
         if self.device.type == "cuda":
             tensors["cuda_rng"] = torch.cuda.get_rng_state_all()
+        if self.update_generator is not None:  # a seed of a batched run: its own stream
+            key = "cuda_rng" if self.update_generator.device.type == "cuda" else "torch_rng"
+            state = self.update_generator.get_state()
+            tensors[key] = [state] if key == "cuda_rng" else state
         meta = {
             "format": CHECKPOINT_FORMAT,
             "agent": self.config.agent,
@@ -347,6 +368,10 @@ class Trainer:
             self._bar = bar
             while self.state.step < self.config.train.steps:
                 self._episode()
+        return self._finish()
+
+    def _finish(self) -> list[dict[str, str]]:
+        """The final checkpoint (if the budget ended inside an episode) and summary.json."""
         st = self.state
         if st.last_checkpoint < st.step:
             # The budget ran out inside an episode: checkpoint anyway, so that `--policy
@@ -376,16 +401,25 @@ class Trainer:
         return time.perf_counter() - self._t0
 
     def _episode(self) -> None:
+        """One episode with the frozen policy, then its updates (the paper's protocol)."""
+        played = self._play()
+        if played.done:
+            updates = self._pending_updates(played)
+            metrics = self._train(updates) if updates else {}
+            self._close(played, updates, metrics)
+
+    def _play(self) -> Played:
+        """Acts until the episode ends or the budget is spent. The hooks of the episode's
+        last step (evaluation, Q measurement, checkpoint) wait for :meth:`_close`, which
+        runs after the episode's updates."""
         cfg, st, buffer = self.config.train, self.state, self.buffer
         obs, _ = self.env.reset(seed=episode_seed(cfg.seed, TRAIN_STREAM, st.episode))
         self.shaper.reset()
         buffer.start_episode(obs)
         window = ObsWindow(self.agent.window, self.obs_dim)
         window.reset(obs)
-        ids: list[int] = []  # buffer id of each transition of this episode
-        totals: dict[str, float] = {"return": 0.0, "env_return": 0.0}
-        t_start, done = time.perf_counter(), False
-        while not done and st.step < cfg.steps:
+        played = Played(ids=[], totals={"return": 0.0, "env_return": 0.0})
+        while st.step < cfg.steps:
             if st.step < cfg.start_steps:
                 action = self.rng.uniform(-1.0, 1.0, self.act_dim)
             else:
@@ -398,6 +432,7 @@ class Trainer:
             shaped = self.shaper.step(float(env_reward), info)
             terminated = bool(terminated) or shaped.terminate
             done = terminated or bool(truncated)
+            ids, totals = played.ids, played.totals
             ids.append(buffer.add(action, shaped.reward, next_obs, terminated, bool(truncated)))
             window.push(next_obs)
             st.step += 1
@@ -406,18 +441,36 @@ class Trainer:
             _add_terms(totals, shaped.terms, info)
             if done:
                 totals["return"] += self._correct(ids, self.shaper.end_episode())
-                self._end_episode(len(ids), totals, t_start)
-            if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
-                self._evaluate()
-            if self.reservoir is not None and st.step % (cfg.q_error_every // 10 or 1) == 0:
-                self._measure_q(true=st.step % cfg.q_error_every == 0)
-            due = st.step - st.last_checkpoint >= cfg.checkpoint_every or st.step == cfg.steps
-            if done and due:
-                st.last_checkpoint = st.step
-                st.elapsed = self._wall_time()
-                self._save_checkpoint()
-            if st.step % 200 == 0:
-                self._bar(st.step, st.last_eval)
+                played.done = True
+                return played
+            self._after_step()
+        return played
+
+    def _pending_updates(self, played: Played) -> int:
+        """Updates the ended episode earns: its length, once ``start_steps`` are done."""
+        cfg = self.config.train
+        if self.state.step >= cfg.start_steps and len(self.buffer) >= cfg.batch_size:
+            return len(played.ids)
+        return 0
+
+    def _close(self, played: Played, updates: int, metrics: Mapping[str, float]) -> None:
+        """After the episode's updates: its train.csv row, then the last step's hooks."""
+        self._end_episode(len(played.ids), played.totals, played.t_start, updates, metrics)
+        self._after_step()
+        cfg, st = self.config.train, self.state
+        if st.step - st.last_checkpoint >= cfg.checkpoint_every or st.step == cfg.steps:
+            st.last_checkpoint = st.step
+            st.elapsed = self._wall_time()
+            self._save_checkpoint()
+
+    def _after_step(self) -> None:
+        cfg, st = self.config.train, self.state
+        if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
+            self._evaluate()
+        if self.reservoir is not None and st.step % (cfg.q_error_every // 10 or 1) == 0:
+            self._measure_q(true=st.step % cfg.q_error_every == 0)
+        if st.step % 200 == 0:
+            self._bar(st.step, st.last_eval)
 
     def _correct(self, ids: list[int], corrections: tuple[np.ndarray, np.ndarray]) -> float:
         """Applies shaper corrections (episode step indices → buffer ids); returns their sum."""
@@ -427,11 +480,15 @@ class Trainer:
         self.buffer.add_to_rewards(np.asarray(ids, np.int64)[np.asarray(steps)], deltas)
         return float(np.sum(deltas))
 
-    def _end_episode(self, length: int, totals: dict[str, float], t_start: float) -> None:
-        cfg, st = self.config.train, self.state
-        updates, metrics = 0, {}
-        if st.step >= cfg.start_steps and len(self.buffer) >= cfg.batch_size:
-            updates, metrics = length, self._train(length)
+    def _end_episode(
+        self,
+        length: int,
+        totals: dict[str, float],
+        t_start: float,
+        updates: int,
+        metrics: Mapping[str, float],
+    ) -> None:
+        st = self.state
         st.episode += 1
         self.train_log.append(
             {
@@ -550,7 +607,8 @@ class Trainer:
         if getattr(self, "_log_lines", False):
             walks = f", {result.walks_text()}" if result.verdicts else ""
             print(
-                f"step {st.step:,}/{cfg.steps:,}: return {result.mean_return:.1f} ± "
+                f"{self.log_prefix}step {st.step:,}/{cfg.steps:,}: return "
+                f"{result.mean_return:.1f} ± "
                 f"{result.std_return:.1f}, length {result.mean_length:.0f}{walks}; best "
                 f"{st.best_return:.1f} at step {st.best_step:,}; {self._wall_time() / 60:.1f} min",
                 flush=True,
