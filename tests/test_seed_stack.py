@@ -123,7 +123,11 @@ def test_stacked_updates_match_single_agents_with_uneven_counts(name: str, dtype
         restored.load_state_dict(state)  # a single-seed agent loads a stacked seed's state
         got, want = params_of(restored), params_of(singles[s])
         initial = params_of(build(name, s)[0])
-        flat = lambda d: torch.cat([d[key].flatten() for key in want])  # noqa: E731
+        keys = list(want)
+
+        def flat(d: dict[str, torch.Tensor], keys: list[str] = keys) -> torch.Tensor:
+            return torch.cat([d[key].flatten() for key in keys])
+
         moved = (flat(want) - flat(initial)).norm().item()
         relative = (flat(got) - flat(want)).norm().item() / moved
         assert moved > 1e-2  # the updates did change the parameters
