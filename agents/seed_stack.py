@@ -14,7 +14,7 @@ acting, evaluating and ``state_dict()`` (via :meth:`SeedStack.seed_state_dict`, 
 writes the optimiser state back) see the current weights; a seed's checkpoint is the same
 file a single-seed run writes.
 
-Which seeds an update touches is a mask (:meth:`SeedStack.set_active`): a masked seed's
+Which seeds an update touches is a mask (:meth:`SeedStack.step`): a masked seed's
 parameters, optimiser state and target networks do not move, and it draws no smoothing
 noise, so a seed that has fewer updates pending is untouched while the others go on.
 
@@ -275,22 +275,24 @@ class SeedStack:
                 single.data = param.data[k].view(single.shape)
 
     # --- the update -------------------------------------------------------------------
-    def offsets(self) -> list[int]:
-        """Iterations each seed waits before its first update of a round, so that every
-        seed's delayed (actor) updates fall on the same iterations: the stacked agent's
-        counter starts each round at 0 and seed k at ``updates_k``."""
-        return [u % self.delay for u in self.updates]
+    def wait(self, k: int) -> int:
+        """Iterations seed ``k`` must sit out before its next update so that its delayed
+        (actor) updates fall on the stack's: the stacked agent's counter and seed k's own
+        must agree modulo ``policy_delay``."""
+        return (self.updates[k] - int(self.agent.updates)) % self.delay
 
-    def begin_round(self) -> None:
-        self.agent.updates = 0
+    def step(self, active: Sequence[bool], batch: Any) -> dict[str, torch.Tensor]:
+        """One batched update of the seeds marked ``active`` (the others do not move);
+        ``batch`` has a leading seed dimension. Returns the agent's per-seed metrics."""
+        self.active = torch.tensor(active, dtype=torch.float32).to(self.device, non_blocking=True)
+        metrics = self.agent.update(batch)
+        for k, on in enumerate(active):
+            self.updates[k] += bool(on)
+        return metrics
 
-    def set_active(self, mask: torch.Tensor) -> None:
-        """``mask`` ``(N,)``: 1.0 for the seeds that take the next update, 0.0 otherwise."""
-        self.active = mask
-
-    def end_round(self, counts: Sequence[int]) -> None:
-        """Adds each seed's number of updates of the round to its own counter."""
-        self.updates = [u + c for u, c in zip(self.updates, counts, strict=True)]
+    def skip(self) -> None:
+        """An iteration in which every seed waits: only the stacked counter moves."""
+        self.agent.updates += 1
 
     @torch.no_grad()
     def soft_update(self, target: nn.Module, source: nn.Module, tau: float) -> None:
@@ -320,9 +322,4 @@ def _cloned(value: Any) -> Any:
     return value
 
 
-def masked_rounds(counts: Sequence[int], offsets: Sequence[int]) -> int:
-    """Iterations a round needs: the longest ``offset + count``."""
-    return max((o + c for o, c in zip(offsets, counts, strict=True) if c), default=0)
-
-
-__all__ = ["SeedAdam", "SeedGRU", "SeedLinear", "SeedStack", "SeedStackError", "masked_rounds"]
+__all__ = ["SeedAdam", "SeedGRU", "SeedLinear", "SeedStack", "SeedStackError"]

@@ -22,6 +22,7 @@ from rich.console import Console
 from rich.table import Table
 
 from bipedbench.agents import BUILTIN_AGENTS, agent_registry, get_agent
+from bipedbench.training.batched import batched_seeds, seed_dir
 from bipedbench.training.config import (
     ConfigError,
     EnvConfig,
@@ -203,6 +204,14 @@ def run(
         "atd3_rnn"
     ),
     seed: Annotated[int, typer.Option(help="Random seed.")] = _TRAIN.seed,
+    seeds: Annotated[
+        str | None,
+        typer.Option(
+            help="Several seeds in one process, their updates batched (N: seeds 0…N−1, or "
+            "0-4, 0,3,7; instead of --seed): run dirs OUT/s<seed>, each a complete single-seed run "
+            "(docs/training.md)."
+        ),
+    ] = None,
     steps: Annotated[
         int | None,
         typer.Option(help="Training steps (default: 300000 walker2d / --env, 1000000 atlas)."),
@@ -298,11 +307,17 @@ def run(
                     "--resume continues a run with its saved config.json; only --steps, --device, "
                     f"--threads and --[no-]progress may be given, not {', '.join(given + ctx.args)}"
                 )
-            config = read_run_config(resume)
+            batched_root = batched_seeds(resume)
+            config = read_run_config(
+                resume if batched_root is None else seed_dir(resume, batched_root[0])
+            )
             if steps is not None:
                 config.train.steps = steps
             if _given(ctx, "device"):
                 config.device = device
+            if batched_root is not None:
+                _run_batched(config, batched_root, threads_arg, resume, progress, resume=True)
+                return
             trainer = Trainer(config, threads_arg)
             run_dir = resume
             if trainer.finished(resume):
@@ -349,6 +364,14 @@ def run(
                 matmul_precision=matmul_precision,
                 flush_denormal=flush_denormal,
             )
+            if seeds is not None:
+                if _given(ctx, "seed"):
+                    raise ConfigError("give --seed or --seeds, not both")
+                seed_list = parse_seeds(seeds)
+                stamp = time.strftime("%Y%m%d-%H%M%S")
+                root = out or Path("runs") / f"{agent}-{env_config.tag()}-seeds-{stamp}"
+                _run_batched(config, seed_list, threads_arg, root, progress, resume=False)
+                return
             trainer = Trainer(config, threads_arg)
             resolved = trainer.config.train
             if resolved.steps <= resolved.start_steps:
@@ -382,6 +405,44 @@ def run(
         f"(rerun), `bipedbench analyze {run_dir}` (gait vs humans), `bipedbench report "
         f"{run_dir}` (table and curves)."
     )
+
+
+def _run_batched(
+    config: Any, seeds: list[int], threads: Any, root: Path, progress: bool, resume: bool
+) -> None:
+    """`bipedbench run --seeds` / `--resume ROOT` of a batched run: all seeds in one process."""
+    from bipedbench.training.batched import BatchedTrainer, seed_dir
+
+    trainer = BatchedTrainer(config, seeds, threads)
+    if resume:
+        finished = trainer.resume(root)
+        if finished:
+            typer.echo(f"Finished already: seeds {', '.join(map(str, finished))}.")
+        if not trainer.trainers:
+            return
+        at = ", ".join(
+            f"s{s} at {t.state.step}" for s, t in zip(trainer.seeds, trainer.trainers, strict=True)
+        )
+        typer.echo(f"Resuming {root}: {at}.")
+    else:
+        trainer.start(root)
+        typer.echo(
+            f"Run directories: {root}/s{{{','.join(map(str, seeds))}}} (one per seed; "
+            f"{root}/batched.csv logs each round of batched updates)"
+        )
+    try:
+        trainer.run(progress=progress)
+    except KeyboardInterrupt:
+        suffix = f" --threads {threads}`" if isinstance(threads, int) else "`"
+        message = f"interrupted; continue with `bipedbench run --resume {root}" + suffix
+        raise _fail(message, 130) from None
+    for s, t in zip(trainer.seeds, trainer.trainers, strict=True):
+        st = t.state
+        typer.echo(
+            f"Done: seed {s}, {st.step} steps in {seed_dir(root, s)}; best evaluation "
+            f"{st.best_return:.2f} at step {st.best_step}."
+        )
+    typer.echo(f"Compare the seeds: `bipedbench report {root}/s*`.")
 
 
 @app.command("eval")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 import torch
 
 from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
-from bipedbench.training.batched import BatchedTrainer, parse_seeds
+from bipedbench.training.batched import BatchedTrainer
 from bipedbench.training.checkpoint import load_checkpoint
 
 SEEDS = [1, 2]
@@ -176,10 +177,35 @@ def test_a_blown_up_seed_ends_its_episode_and_leaves_the_others_alone(tmp_path: 
     assert all(torch.isfinite(params(tmp_path / "b" / f"s{s}")).all() for s in SEEDS)
 
 
-def test_parse_seeds() -> None:
-    assert parse_seeds("0-4") == [0, 1, 2, 3, 4]
-    assert parse_seeds("0,3,7") == [0, 3, 7]
-    assert parse_seeds("2") == [2]
-    for bad in ("", "a", "3-1", "-1", "1,1"):
-        with pytest.raises(ValueError, match="--seeds"):
-            parse_seeds(bad)
+def test_cli_runs_resumes_and_reports_batched_seeds(tmp_path: Path) -> None:
+    from typer.testing import CliRunner
+
+    from bipedbench.cli import app
+
+    def cli(*args: object) -> tuple[int, str]:
+        result = CliRunner().invoke(app, [str(a) for a in args])
+        return result.exit_code, result.output
+
+    root = tmp_path / "seeds"
+    quick = ["--env", "Pendulum-v1", "--agent", "td3", "--hidden-sizes", "16,16"]
+    quick += ["--steps", "600", "--start-steps", "200", "--eval-every", "300"]
+    quick += ["--eval-episodes", "1", "--no-progress", "--threads", "1"]
+    code, out = cli("run", *quick, "--seeds", "0,3", "--out", root)
+    assert code == 0, out
+    assert "Done: seed 0" in out and "Done: seed 3" in out
+    for seed in (0, 3):
+        config = json.loads((root / f"s{seed}" / "config.json").read_text())
+        assert config["run"]["train"]["seed"] == seed
+    # every single-run command works on a seed's directory
+    code, out = cli("eval", root / "s3", "--episodes", "1", "--json")
+    assert code == 0, out
+    code, out = cli("run", "--resume", root, "--no-progress", "--threads", "1")
+    assert code == 0 and "Finished already: seeds 0, 3" in out, out
+    code, out = cli("run", "--resume", root, "--steps", "800", "--no-progress", "--threads", "1")
+    assert code == 0 and "Resuming" in out and "s0 at 600" in out, out
+    assert json.loads((root / "s0" / "summary.json").read_text())["steps"] == 800
+    code, out = cli("run", *quick, "--seeds", "0-1", "--seed", "2", "--out", tmp_path / "x")
+    assert code != 0 and "--seed or --seeds" in out
+    code, out = cli("run", *quick, "--seeds", "1,1", "--out", tmp_path / "y")
+    assert code != 0 and "repeated" in out
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()

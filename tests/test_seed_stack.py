@@ -96,24 +96,29 @@ def test_stacked_updates_match_single_agents_with_uneven_counts(name: str, dtype
     for g, (_, rng) in zip(gens, built, strict=True):
         g.set_state(rng)
     stack = SeedStack([a for a, _ in built])
+    # Seeds join as the batched trainer lets them: each waits until its own update count
+    # and the stack's agree modulo the policy delay, then takes its updates one per step.
     used = [0, 0, 0]
     for counts in rounds:
-        offsets = stack.offsets()
-        stack.begin_round()
-        for j in range(max(o + c for o, c in zip(offsets, counts, strict=True))):
-            on = [offsets[k] <= j < offsets[k] + counts[k] for k in range(3)]
+        left = list(counts)
+        wait = [stack.wait(k) for k in range(3)]
+        while any(left):
+            on = [left[k] > 0 and wait[k] == 0 for k in range(3)]
+            wait = [max(w - 1, 0) for w in wait]
+            if not any(on):
+                stack.skip()
+                continue
             bs, noise = [], []
             for k, s in enumerate(seeds):
                 if on[k]:
                     bs.append(batches[s][used[k]])
-                    noise.append(torch.randn(B, ACT, generator=gens[k]))
                     used[k] += 1
+                    noise.append(torch.randn(B, ACT, generator=gens[k]))
+                    left[k] -= 1
                 else:
                     bs.append(None)
                     noise.append(None)
-            stack.set_active(torch.tensor(on, dtype=torch.float32))
-            stack.agent.update(stacked_batch(bs, noise))
-        stack.end_round(counts)
+            stack.step(on, stacked_batch(bs, noise))
 
     for k, s in enumerate(seeds):
         state = stack.seed_state_dict(k)
@@ -151,7 +156,7 @@ def test_seed_views_act_with_the_stacked_weights() -> None:
     g = torch.Generator().manual_seed(0)
     b = [batch(g, 1), batch(g, 1)]
     for _ in range(2):
-        stack.agent.update(stacked_batch(b, [torch.zeros(B, ACT)] * 2))
+        stack.step([True, True], stacked_batch(b, [torch.zeros(B, ACT)] * 2))
     after = built[1][0].act(obs)
     assert not (before == after).all()
     single = copy.deepcopy(built[1][0])
@@ -164,9 +169,10 @@ def test_masked_seed_does_not_move() -> None:
     stack = SeedStack([a for a, _ in built])
     frozen = copy.deepcopy(stack.seed_state_dict(1))
     g = torch.Generator().manual_seed(0)
-    stack.set_active(torch.tensor([1.0, 0.0]))
     for _ in range(4):
-        stack.agent.update(stacked_batch([batch(g, 2), batch(g, 2)], [torch.randn(B, ACT)] * 2))
+        stack.step(
+            [True, False], stacked_batch([batch(g, 2), batch(g, 2)], [torch.randn(B, ACT)] * 2)
+        )
     now = stack.seed_state_dict(1)
     for key, value in params_of_state(frozen).items():
         assert torch.equal(value, params_of_state(now)[key]), key

@@ -5,16 +5,19 @@ seed — its own envs, replay buffer, random streams, networks, optimiser state,
 schedule and run directory (``ROOT/s<seed>``, the layout of a single-seed run) — and one
 :class:`~bipedbench.agents.seed_stack.SeedStack` that updates all of them in one batched call.
 
-The protocol stays the paper's for every seed: in a *round* each seed plays one episode with
-its frozen policy (env steps are cheap), then the stack runs as many batched updates as the
-longest pending count; a seed with fewer pending updates is masked (its parameters,
-optimiser state and random streams do not move) once its own count is done. Each seed
-samples its minibatches from its own buffer with its own generator, in the same chunks as a
-single-seed run, and draws its smoothing noise from its own torch generator, so seed k here
-is the experiment of ``bipedbench run --seed k`` up to float rounding (tests/test_batched.py).
+The protocol stays the paper's for every seed: a seed plays an episode with its frozen
+policy, then takes as many updates as the episode had steps, one per batched iteration,
+beside the other seeds' pending updates; when they are done it closes the episode
+(train.csv row, evaluation, checkpoint) and plays the next (env steps are cheap). A seed
+with nothing pending in an iteration is masked: its parameters, optimiser state and random
+streams do not move. Each seed samples its minibatches from its own buffer with its own
+generator, in the chunks of a single-seed run, and draws its smoothing noise from its own
+torch generator, so seed k here is the experiment of ``bipedbench run --seed k`` up to
+float rounding (tests/test_batched.py).
 
-Masking wastes the updates of masked seeds: ``waste = 1 − Σ_k c_k / (N × iterations)`` per
-round, logged in ``ROOT/batched.csv``.
+Masked slots are the waste: ``1 − seed-updates / (N × iterations)``, logged every 1,000
+iterations in ``ROOT/batched.csv``. Seeds wait only to align their delayed actor updates
+(fewer than ``policy_delay`` iterations per episode) and, at the end, for the slowest seed.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import dataclasses
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -30,14 +34,12 @@ import numpy as np
 import torch
 
 from bipedbench.agents.common import Batch
-from bipedbench.agents.seed_stack import SeedStack, masked_rounds
+from bipedbench.agents.seed_stack import SeedStack
 from bipedbench.training.checkpoint import CsvLog
 from bipedbench.training.config import RunConfig
-from bipedbench.training.loop import UPDATE_CHUNK, Trainer, _progress_bar
+from bipedbench.training.loop import UPDATE_CHUNK, Played, Trainer, _progress_bar
 
-#: Batched iterations whose data are gathered and moved to the device at once.
-BLOCK = 100
-ROUND_COLUMNS = ["round", "seeds", "updates", "iterations", "waste", "seconds", "wall_time"]
+ROUND_COLUMNS = ["iterations", "seeds", "updates", "waste", "seconds", "wall_time"]
 
 
 class SeedAgentView:
@@ -54,30 +56,21 @@ class SeedAgentView:
         return self._stack.seed_state_dict(self._k)
 
 
-def parse_seeds(text: str) -> list[int]:
-    """``0-4`` → [0, 1, 2, 3, 4]; ``0,3,7`` → [0, 3, 7]; each ≥ 0, no repeats."""
-    seeds: list[int] = []
-    try:
-        for part in text.split(","):
-            part = part.strip()
-            if "-" in part:
-                lo, hi = (int(x) for x in part.split("-", 1))
-                if hi < lo:
-                    raise ValueError
-                seeds.extend(range(lo, hi + 1))
-            else:
-                seeds.append(int(part))
-    except ValueError:
-        raise ValueError(f"--seeds: expected e.g. 0-4 or 0,3,7, got {text!r}") from None
-    if any(s < 0 for s in seeds):
-        raise ValueError(f"--seeds: seeds must be ≥ 0, got {text!r}")
-    if len(set(seeds)) != len(seeds):
-        raise ValueError(f"--seeds: a seed repeats in {text!r}")
-    return seeds
-
-
 def seed_dir(root: Path, seed: int) -> Path:
     return root / f"s{seed}"
+
+
+def batched_seeds(root: Path) -> list[int] | None:
+    """The seeds of the batched run in ``root`` (``root/s<seed>/config.json``), or ``None``
+    when ``root`` is a single-seed run directory or holds no seed directories."""
+    if (root / "config.json").exists():
+        return None
+    seeds = sorted(
+        int(d.name[1:])
+        for d in root.glob("s*")
+        if d.name[1:].isdigit() and (d / "config.json").is_file()
+    )
+    return seeds or None
 
 
 class BatchedTrainer:
@@ -171,7 +164,15 @@ class BatchedTrainer:
 
     # --- the loop ---------------------------------------------------------------------
     def run(self, progress: bool = True) -> None:
-        """Trains every seed until ``train.steps``."""
+        """Trains every seed until ``train.steps``.
+
+        A seed with no updates pending plays its next episode (its policy is then exactly
+        the one its single-seed run would play), and that episode's updates join the
+        batched iterations, one per iteration, until they are done; then its episode is
+        closed (train.csv row, evaluation, checkpoint) and it plays the next one. Seeds
+        thus wait for one another only to align their delayed actor updates
+        (:meth:`SeedStack.wait`, < ``policy_delay`` iterations per episode).
+        """
         if self.stack is None or self.root is None:
             raise RuntimeError("call start(root) or resume(root) before run()")
         progress = progress and sys.stdout.isatty()
@@ -181,129 +182,177 @@ class BatchedTrainer:
             trainer._t0 = t0  # wall time: of this process, which trains every seed
             trainer._log_lines = not progress
             trainer._bar = lambda step, last_eval: None
-        total, done = steps * len(self.trainers), sum(t.state.step for t in self.trainers)
-        rounds = len(self.round_log.rows())
+        n = len(self.trainers)
+        work: list[_Work | None] = [None] * n
+        self._window = _Window(n)
+        total, done = steps * n, sum(t.state.step for t in self.trainers)
         with _progress_bar(progress, total, done) as bar:
-            while live := [k for k, t in enumerate(self.trainers) if t.state.step < steps]:
-                played = {k: self.trainers[k]._play() for k in live}
-                counts = [0] * len(self.trainers)
-                for k, p in played.items():
-                    counts[k] = self.trainers[k]._pending_updates(p) if p.done else 0
-                t_round = time.perf_counter()
-                metrics, iterations = self._train(counts)
-                for k, p in played.items():
-                    if p.done:
-                        self.trainers[k]._close(p, counts[k], metrics[k])
-                rounds += 1
-                if iterations:
-                    self._log_round(rounds, counts, iterations, time.perf_counter() - t_round)
-                last = [t.state.last_eval for t in self.trainers if t.state.last_eval is not None]
-                bar(
-                    sum(t.state.step for t in self.trainers), float(np.mean(last)) if last else None
-                )
+            while True:
+                for k in range(n):
+                    if work[k] is None:
+                        work[k] = self._next_work(k)
+                live = [w is not None for w in work]
+                if not any(live):
+                    break
+                on = [w is not None and w.wait == 0 for w in work]
+                for w in work:
+                    if w is not None and w.wait:
+                        w.wait -= 1
+                if any(on):
+                    self._iterate(work, on)
+                    for k, w in enumerate(work):
+                        if w is not None and w.next == w.count:
+                            self._close(k, w)
+                            work[k] = None
+                    self._window.add(sum(on), self.round_log, self.trainers[0])
+                else:
+                    self.stack.skip()
+                if self._window.iterations % 200 == 0:
+                    last = [t.state.last_eval for t in self.trainers if t.state.last_eval]
+                    mean = float(np.mean(last)) if last else None
+                    bar(sum(t.state.step for t in self.trainers), mean)
+        self._window.flush(self.round_log, self.trainers[0])
         for trainer in self.trainers:
             trainer._finish()
 
-    def _log_round(self, rnd: int, counts: list[int], iterations: int, seconds: float) -> None:
-        n = len(self.trainers)
-        self.round_log.append(
-            {
-                "round": rnd,
-                "seeds": n,
-                "updates": sum(counts),
-                "iterations": iterations,
-                "waste": 1.0 - sum(counts) / (n * iterations),
-                "seconds": seconds,
-                "wall_time": self.trainers[0]._wall_time(),
-            }
-        )
-
-    def _train(self, counts: list[int]) -> tuple[list[dict[str, float]], int]:
-        """``counts[k]`` updates of seed k, batched; per-seed mean metrics (one sync)."""
-        stack = self.stack
-        assert stack is not None
-        n = len(self.trainers)
-        offsets = stack.offsets()
-        iterations = masked_rounds(counts, offsets)
-        if iterations == 0:
-            return [{} for _ in range(n)], 0
-        batch_size = self.config.train.batch_size
-        # Each seed's minibatch ids, drawn exactly as its single-seed run draws them.
-        ids: list[np.ndarray | None] = []
-        for trainer, c in zip(self.trainers, counts, strict=True):
-            chunks = [
-                trainer.buffer.sample_ids(min(UPDATE_CHUNK, c - first) * batch_size, trainer.rng)
-                for first in range(0, c, UPDATE_CHUNK)
-            ]
-            ids.append(np.concatenate(chunks).reshape(c, batch_size) if c else None)
-        sums: dict[str, torch.Tensor] = {}
-        seen: dict[str, torch.Tensor] = {}
-        stack.begin_round()
-        for first in range(0, iterations, BLOCK):
-            m = min(BLOCK, iterations - first)
-            block, mask = self._block(ids, offsets, counts, first, m)
-
-            def update(j: int, block: dict[str, torch.Tensor] = block, mask=mask) -> None:
-                stack.set_active(mask[j])
-                out = stack.agent.update(Batch(**{k: v[j] for k, v in block.items()}))
-                for key, value in out.items():
-                    weighted = value * mask[j]
-                    sums[key] = sums[key] + weighted if key in sums else weighted
-                    seen[key] = seen[key] + mask[j] if key in seen else mask[j].clone()
-
-            if self.tuner is not None:
-                self.tuner.run(m, update)
-            else:
-                for j in range(m):
-                    update(j)
-        stack.end_round(counts)
-        means = {key: (sums[key] / seen[key].clamp(min=1)).tolist() for key in sums}
-        present = {key: seen[key].tolist() for key in seen}
-        metrics = [{key: means[key][k] for key in means if present[key][k] > 0} for k in range(n)]
-        return metrics, iterations
-
-    def _block(
-        self,
-        ids: list[np.ndarray | None],
-        offsets: list[int],
-        counts: list[int],
-        first: int,
-        m: int,
-    ) -> tuple[dict[str, torch.Tensor], torch.Tensor]:
-        """Iterations ``first … first + m − 1`` of the round: every field ``(m, N, B, …)``
-        (zeros where a seed sits out) on the device, the mask ``(m, N)`` and each active
-        seed's smoothing noise, drawn from its own generator one update at a time."""
-        n, device = len(self.trainers), self.device
-        batch_size = self.config.train.batch_size
-        act_dim = self.trainers[0].act_dim
-        arrays: dict[str, np.ndarray] = {}
-        mask = np.zeros((m, n), np.float32)
-        noise = torch.zeros(m, n, batch_size, act_dim, device=device)
-        for k, trainer in enumerate(self.trainers):
-            if ids[k] is None:
+    def _next_work(self, k: int) -> _Work | None:
+        """Plays seed k's episodes until one earns updates; ``None`` once its budget is spent."""
+        trainer = self.trainers[k]
+        steps = self.config.train.steps
+        while trainer.state.step < steps:
+            played = trainer._play()
+            if not played.done:
+                return None  # the budget ran out inside the episode: no updates (as alone)
+            count = trainer._pending_updates(played)
+            if count == 0:
+                trainer._close(played, 0, {})
                 continue
-            lo = max(first, offsets[k])
-            hi = min(first + m, offsets[k] + counts[k])
-            if hi <= lo:
-                continue
-            local = ids[k][lo - offsets[k] : hi - offsets[k]]
-            gathered = trainer.buffer.gather(local.reshape(-1))
-            for key, value in gathered.items():
-                if key not in arrays:
-                    arrays[key] = np.zeros((m, n, batch_size, *value.shape[1:]), np.float32)
-                arrays[key][lo - first : hi - first, k] = value.reshape(
-                    hi - lo, batch_size, *value.shape[1:]
+            return self._prepare(k, played, count)
+        return None
+
+    def _prepare(self, k: int, played: Played, count: int) -> _Work:
+        """Seed k's minibatches and smoothing noise for ``count`` updates, drawn as its
+        single-seed run draws them (ids in chunks of ``UPDATE_CHUNK`` from its generator;
+        noise one update at a time from its torch generator)."""
+        trainer, device = self.trainers[k], self.device
+        batch_size = self.config.train.batch_size
+        ids = np.concatenate(
+            [
+                trainer.buffer.sample_ids(
+                    min(UPDATE_CHUNK, count - first) * batch_size, trainer.rng
                 )
-            mask[lo - first : hi - first, k] = 1.0
-            generator = trainer.update_generator
-            for j in range(lo - first, hi - first):
-                noise[j, k] = torch.randn(batch_size, act_dim, generator=generator, device=device)
-        block = {
-            key: torch.from_numpy(value).to(device, non_blocking=True)
+                for first in range(0, count, UPDATE_CHUNK)
+            ]
+        )
+        arrays = trainer.buffer.gather(ids)
+        data = {
+            key: torch.from_numpy(np.ascontiguousarray(value, np.float32))
+            .to(device, non_blocking=True)
+            .view(count, batch_size, *value.shape[1:])
             for key, value in arrays.items()
         }
-        block["smoothing_noise"] = noise
-        return block, torch.from_numpy(mask).to(device)
+        generator = trainer.update_generator
+        data["smoothing_noise"] = torch.stack(
+            [
+                torch.randn(batch_size, trainer.act_dim, generator=generator, device=device)
+                for _ in range(count)
+            ]
+        )
+        assert self.stack is not None
+        return _Work(played, count, data, wait=self.stack.wait(k))
+
+    def _iterate(self, work: list[_Work | None], on: list[bool]) -> None:
+        """One batched update: row ``next`` of each active seed's data, zeros elsewhere."""
+        stack = self.stack
+        assert stack is not None
+        ref = next(w for w, a in zip(work, on, strict=True) if a).data  # type: ignore[union-attr]
+        fields = {}
+        for key, like in ref.items():
+            zero = torch.zeros_like(like[0])
+            fields[key] = torch.stack(
+                [w.data[key][w.next] if a else zero for w, a in zip(work, on, strict=True)]
+            )
+
+        def update(_: int) -> None:
+            metrics = stack.step(on, Batch(**fields))
+            for w, a in zip(work, on, strict=True):
+                if a:
+                    w.next += 1
+                    w.seen.update(metrics)
+
+        if self.tuner is not None:
+            self.tuner.run(1, update)
+        else:
+            update(0)
+
+    def _close(self, k: int, work: _Work) -> None:
+        self.trainers[k]._close(work.played, work.count, work.metrics(k))
 
 
-__all__ = ["BatchedTrainer", "parse_seeds", "seed_dir"]
+@dataclass
+class _Work:
+    """A seed's ended episode and its pending updates."""
+
+    played: Played
+    count: int
+    data: dict[str, torch.Tensor]
+    """Minibatch fields and smoothing noise, ``(count, B, …)``."""
+    wait: int = 0
+    next: int = 0
+    seen: _Metrics = field(default_factory=lambda: _Metrics())
+
+    def metrics(self, k: int) -> dict[str, float]:
+        return self.seen.means(k)
+
+
+class _Metrics:
+    """Sums of a seed's per-update metrics (tensors: no host sync until its episode ends)."""
+
+    def __init__(self) -> None:
+        self.sums: dict[str, torch.Tensor] = {}
+        self.counts: dict[str, int] = {}
+
+    def update(self, metrics: dict[str, torch.Tensor]) -> None:
+        for key, value in metrics.items():
+            self.sums[key] = self.sums[key] + value if key in self.sums else value
+            self.counts[key] = self.counts.get(key, 0) + 1
+
+    def means(self, k: int) -> dict[str, float]:
+        return {key: float(self.sums[key][k].item()) / self.counts[key] for key in self.sums}
+
+
+class _Window:
+    """batched.csv: a row per 1,000 batched iterations — seed-updates done, the slots the
+    masked seeds wasted."""
+
+    EVERY = 1000
+
+    def __init__(self, n: int) -> None:
+        self.n, self.iterations, self.updates, self.rows = n, 0, 0, 0
+        self.t0 = time.perf_counter()
+
+    def add(self, active: int, log: CsvLog, trainer: Trainer) -> None:
+        self.iterations += 1
+        self.updates += active
+        if self.iterations % self.EVERY == 0:
+            self.flush(log, trainer)
+
+    def flush(self, log: CsvLog, trainer: Trainer) -> None:
+        window = self.iterations - self.rows * self.EVERY
+        if window <= 0:
+            return
+        log.append(
+            {
+                "iterations": self.iterations,
+                "seeds": self.n,
+                "updates": self.updates,
+                "waste": 1.0 - self.updates / (self.n * window),
+                "seconds": time.perf_counter() - self.t0,
+                "wall_time": trainer._wall_time(),
+            }
+        )
+        self.rows += 1
+        self.updates, self.t0 = 0, time.perf_counter()
+
+
+__all__ = ["BatchedTrainer", "batched_seeds", "seed_dir"]
