@@ -335,12 +335,12 @@ def mse(a: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
 
 
 def linear(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
-    """``F.linear``, also for seed-stacked weights ``(N, out, in)`` / biases ``(N, 1, out)``
-    on inputs ``(N, ..., in)`` (one batched matmul for all seeds)."""
+    """``F.linear``, also for seed-stacked weights ``(N, in, out)`` (stored transposed) and
+    biases ``(N, 1, out)`` on inputs ``(N, ..., in)``: one batched matmul for all seeds."""
     if weight.dim() == 2:
         return F.linear(x, weight, bias)
-    n, out, inp = weight.shape
-    y = torch.baddbmm(bias, x.reshape(n, -1, inp), weight.transpose(1, 2))
+    n, inp, out = weight.shape
+    y = torch.baddbmm(bias, x.reshape(n, -1, inp), weight)
     return y.view(*x.shape[:-1], out)
 
 

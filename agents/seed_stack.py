@@ -44,13 +44,17 @@ class SeedStackError(ValueError):
 
 
 class SeedLinear(nn.Module):
-    """N ``nn.Linear`` layers as one: weight ``(N, out, in)``, bias ``(N, 1, out)``."""
+    """N ``nn.Linear`` layers as one: weight ``(N, in, out)``, bias ``(N, 1, out)``.
+
+    The weight is stored transposed (seed k's ``nn.Linear.weight`` is the view
+    ``weight[k].T``) so that ``x @ W`` and its weight gradient ``xᵀ @ ∂y`` need no copies.
+    """
 
     def __init__(self, layers: Sequence[nn.Linear]) -> None:
         super().__init__()
         if any(layer.bias is None for layer in layers):
             raise SeedStackError("seed stacking needs nn.Linear layers with a bias")
-        self.weight = nn.Parameter(torch.stack([layer.weight.detach() for layer in layers]))
+        self.weight = nn.Parameter(torch.stack([layer.weight.detach().T for layer in layers]))
         self.bias = nn.Parameter(torch.stack([layer.bias.detach()[None] for layer in layers]))
         self.weight.requires_grad_(layers[0].weight.requires_grad)
         self.bias.requires_grad_(layers[0].bias.requires_grad)
@@ -60,7 +64,8 @@ class SeedLinear(nn.Module):
 
 
 class SeedGRU(nn.Module):
-    """N single-layer ``nn.GRU`` parameter holders (``gru_last`` reads the parameters)."""
+    """N single-layer ``nn.GRU`` parameter holders (``gru_last`` reads the parameters);
+    weights stored transposed, ``(N, in, 3H)``, as in :class:`SeedLinear`."""
 
     NAMES = ("weight_ih_l0", "weight_hh_l0", "bias_ih_l0", "bias_hh_l0")
 
@@ -71,8 +76,7 @@ class SeedGRU(nn.Module):
             raise SeedStackError("seed stacking needs single-layer, batch-first GRUs with biases")
         for name in self.NAMES:
             parts = [getattr(gru, name).detach() for gru in grus]
-            if name.startswith("bias"):
-                parts = [p[None] for p in parts]
+            parts = [p[None] if name.startswith("bias") else p.T for p in parts]
             param = nn.Parameter(torch.stack(parts))
             param.requires_grad_(getattr(g, name).requires_grad)
             setattr(self, name, param)
@@ -99,13 +103,24 @@ def _stack_module(modules: Sequence[nn.Module]) -> nn.Module:
     return stacked
 
 
-class SeedAdam:
-    """Adam over seed-stacked parameters with one step counter per seed and a seed mask.
+_CONTIGUOUS = torch.contiguous_format
 
-    The stacked parameters live in one flat ``(N, P)`` buffer (they are views of it), so a
-    step is a handful of tensor operations whatever the number of layers: the gradients
-    are concatenated into ``(N, P)``, then Adam's update is applied where the stack's
-    ``active`` mask is 1 (the same arithmetic as torch's fused Adam, up to rounding).
+
+def _stacked_layout(single: torch.Tensor) -> torch.Tensor:
+    """A seed's tensor as its slice of the stack: weights transposed (see SeedLinear)."""
+    return single.T if single.dim() == 2 else single
+
+
+def _single_layout(stacked: torch.Tensor, shape: torch.Size) -> torch.Tensor:
+    return stacked.T if len(shape) == 2 else stacked.reshape(shape)
+
+
+class SeedAdam:
+    """Adam over seed-stacked parameters, one step counter per seed, masked seeds untouched.
+
+    A step is one call of torch's fused Adam kernel on the active seeds' slices (views of
+    the stacked parameters, gradients and moments), each with its own seed's step counter:
+    the arithmetic of a single-seed run's :class:`~bipedbench.agents.common.LeanFusedAdam`.
     """
 
     def __init__(
@@ -115,38 +130,32 @@ class SeedAdam:
         singles: Sequence[torch.optim.Optimizer],
         single_params: Sequence[Sequence[nn.Parameter]],
     ) -> None:
-        group = singles[0].param_groups
-        if len(group) != 1:
-            raise SeedStackError("seed stacking needs optimisers with one parameter group")
-        g = group[0]
-        if g.get("weight_decay", 0) or g.get("amsgrad") or g.get("maximize"):
-            raise SeedStackError("seed stacking supports Adam without weight decay/amsgrad")
+        groups = singles[0].param_groups
         if not isinstance(singles[0], torch.optim.Adam):
             raise SeedStackError(f"seed stacking supports Adam, not {type(singles[0]).__name__}")
+        if len(groups) != 1:
+            raise SeedStackError("seed stacking needs optimisers with one parameter group")
+        g = groups[0]
+        if g.get("weight_decay", 0) or g.get("amsgrad") or g.get("maximize"):
+            raise SeedStackError("seed stacking supports Adam without weight decay/amsgrad")
         self.stack, self.params = stack, params
         self.lr, (self.beta1, self.beta2), self.eps = float(g["lr"]), g["betas"], float(g["eps"])
         self.singles, self.single_params = list(singles), [list(p) for p in single_params]
-        n, device = stack.n, params[0].device
-        self.sizes = [p[0].numel() for p in params]
-        self.flat = torch.zeros(n, sum(self.sizes), device=device, dtype=params[0].dtype)
-        self.exp_avg = torch.zeros_like(self.flat)
-        self.exp_avg_sq = torch.zeros_like(self.flat)
-        self.steps = torch.zeros(n, device=device, dtype=params[0].dtype)
-        offset = 0
-        for p, size in zip(params, self.sizes, strict=True):
-            view = self.flat[:, offset : offset + size].view(p.shape)
-            view.copy_(p.detach())
-            p.data = view  # the parameter now lives in the flat buffer
-            offset += size
+        self.exp_avg = [torch.zeros_like(p) for p in params]
+        self.exp_avg_sq = [torch.zeros_like(p) for p in params]
+        self.steps = torch.zeros(stack.n, device=params[0].device)  # float32, as fused Adam's
         for k, opt in enumerate(self.singles):
             self._gather(k, opt)
-
-    def _slices(self, buffer: torch.Tensor, k: int) -> list[torch.Tensor]:
-        out, offset = [], 0
-        for p, size in zip(self.params, self.sizes, strict=True):
-            out.append(buffer[k, offset : offset + size].view(p.shape[1:]))
-            offset += size
-        return out
+        # Seed k's slices, fixed for the run (the stacked tensors are only updated in place).
+        self._seed = [
+            (
+                [p[k] for p in params],
+                [m[k] for m in self.exp_avg],
+                [v[k] for v in self.exp_avg_sq],
+                [self.steps[k]] * len(params),
+            )
+            for k in range(stack.n)
+        ]
 
     def _gather(self, k: int, opt: torch.optim.Optimizer) -> None:
         """Seed ``k``'s Adam state (step, moments) from its own optimiser."""
@@ -157,26 +166,24 @@ class SeedAdam:
         if len(steps) != 1:
             raise SeedStackError("seed stacking needs one step count for all of an optimiser")
         self.steps[k] = steps.pop()
-        for key, buffer in (("exp_avg", self.exp_avg), ("exp_avg_sq", self.exp_avg_sq)):
-            for view, s in zip(self._slices(buffer, k), state, strict=True):
-                view.copy_(s[key].reshape(view.shape))
+        for key, stacked in (("exp_avg", self.exp_avg), ("exp_avg_sq", self.exp_avg_sq)):
+            for buffer, s in zip(stacked, state, strict=True):
+                buffer[k].copy_(_stacked_layout(s[key]).reshape(buffer[k].shape))
 
     def scatter(self, k: int) -> None:
         """Writes seed ``k``'s Adam state into its own optimiser (for its checkpoint)."""
         opt = self.singles[k]
+        opt.state.clear()
         if float(self.steps[k]) == 0:
-            opt.state.clear()
             return
         fused = bool(opt.param_groups[0].get("fused"))
-        step = self.steps[k].detach().clone().to(self.flat.device if fused else "cpu")
-        params = self.single_params[k]
-        for p, m, v in zip(
-            params, self._slices(self.exp_avg, k), self._slices(self.exp_avg_sq, k), strict=True
-        ):
+        step = self.steps[k].detach().clone()
+        step = step if fused else step.cpu()
+        for p, m, v in zip(self.single_params[k], self.exp_avg, self.exp_avg_sq, strict=True):
             opt.state[p] = {
                 "step": step.clone(),
-                "exp_avg": m.reshape(p.shape).clone(),
-                "exp_avg_sq": v.reshape(p.shape).clone(),
+                "exp_avg": _single_layout(m[k], p.shape).clone(memory_format=_CONTIGUOUS),
+                "exp_avg_sq": _single_layout(v[k], p.shape).clone(memory_format=_CONTIGUOUS),
             }
         if hasattr(opt, "_cached"):  # LeanFusedAdam: its cached lists point at old state
             opt._cached = opt._steps = None  # type: ignore[attr-defined]
@@ -187,23 +194,35 @@ class SeedAdam:
 
     @torch.no_grad()
     def step(self) -> None:
-        active = self.stack.active.to(self.flat.dtype)  # (N,) 1.0: the seed takes this step
-        grads = [
-            torch.zeros_like(p).reshape(self.stack.n, -1)
-            if p.grad is None
-            else p.grad.reshape(self.stack.n, -1)
-            for p in self.params
-        ]
-        g = torch.cat(grads, dim=1)
-        self.steps.add_(active)
-        safe = self.steps.clamp(min=1.0)
-        bias1 = 1.0 - torch.pow(self.beta1, safe)
-        bias2_sqrt = (1.0 - torch.pow(self.beta2, safe)).sqrt_()
-        on = active[:, None]
-        self.exp_avg.lerp_(g, on * (1.0 - self.beta1))
-        self.exp_avg_sq.mul_(1.0 - on * (1.0 - self.beta2)).addcmul_(g, g * (on * (1 - self.beta2)))
-        denom = (self.exp_avg_sq.sqrt() / bias2_sqrt[:, None]).add_(self.eps)
-        self.flat.addcdiv_(self.exp_avg * (on * self.lr / bias1[:, None]), denom, value=-1.0)
+        active = self.stack.active_seeds
+        self.steps.add_(self.stack.active)
+        lists: tuple[list[torch.Tensor], ...] = ([], [], [], [], [])
+        for k in active:
+            params, exp_avgs, exp_avg_sqs, steps = self._seed[k]
+            lists[0].extend(params)
+            lists[1].extend(p.grad[k] for p in self.params)  # type: ignore[index]
+            lists[2].extend(exp_avgs)
+            lists[3].extend(exp_avg_sqs)
+            lists[4].extend(steps)
+        if not active:
+            return
+        torch._fused_adam_(
+            lists[0],
+            lists[1],
+            lists[2],
+            lists[3],
+            [],
+            lists[4],
+            amsgrad=False,
+            lr=self.lr,
+            beta1=self.beta1,
+            beta2=self.beta2,
+            weight_decay=0.0,
+            eps=self.eps,
+            maximize=False,
+            grad_scale=None,
+            found_inf=None,
+        )
 
 
 class SeedStack:
@@ -229,6 +248,7 @@ class SeedStack:
         first = agents[0]
         self.device = torch.device(first.device)
         self.active = torch.ones(self.n, device=self.device)
+        self.active_seeds = list(range(self.n))
         self.delay = int(getattr(first.config, "policy_delay", 1))
         self.updates = [int(a.updates) for a in agents]
         stacked = copy.copy(first)
@@ -272,7 +292,7 @@ class SeedStack:
         # Each seed's parameters become views of the stacked ones (optimised in place).
         for param, singles in self._views:
             for k, single in enumerate(singles):
-                single.data = param.data[k].view(single.shape)
+                single.data = _single_layout(param.data[k], single.shape)
 
     # --- the update -------------------------------------------------------------------
     def wait(self, k: int) -> int:
@@ -285,6 +305,7 @@ class SeedStack:
         """One batched update of the seeds marked ``active`` (the others do not move);
         ``batch`` has a leading seed dimension. Returns the agent's per-seed metrics."""
         self.active = torch.tensor(active, dtype=torch.float32).to(self.device, non_blocking=True)
+        self.active_seeds = [k for k, on in enumerate(active) if on]
         metrics = self.agent.update(batch)
         for k, on in enumerate(active):
             self.updates[k] += bool(on)
@@ -296,10 +317,13 @@ class SeedStack:
 
     @torch.no_grad()
     def soft_update(self, target: nn.Module, source: nn.Module, tau: float) -> None:
-        """θ′ ← θ′ + τ·(θ − θ′) for the active seeds only."""
-        for t, s in zip(target.parameters(), source.parameters(), strict=True):
-            weight = (self.active.to(t.dtype) * tau).view(-1, *([1] * (t.dim() - 1)))
-            t.lerp_(s, weight)
+        """θ′ ← θ′ + τ·(θ − θ′) for the active seeds only (one fused call)."""
+        targets, sources = list(target.parameters()), list(source.parameters())
+        if len(self.active_seeds) < self.n:
+            targets = [t[k] for k in self.active_seeds for t in targets]
+            sources = [s[k] for k in self.active_seeds for s in sources]
+        if targets:
+            torch._foreach_lerp_(targets, sources, tau)
 
     # --- per-seed state ---------------------------------------------------------------
     def seed_state_dict(self, k: int) -> dict[str, Any]:
@@ -314,7 +338,7 @@ class SeedStack:
 def _cloned(value: Any) -> Any:
     """Deep copy of a state dict; tensors cloned (views of the stack would save all seeds)."""
     if isinstance(value, torch.Tensor):
-        return value.detach().clone()
+        return value.detach().clone(memory_format=_CONTIGUOUS)
     if isinstance(value, dict):
         return {k: _cloned(v) for k, v in value.items()}
     if isinstance(value, list):
