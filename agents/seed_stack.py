@@ -249,6 +249,7 @@ class SeedStack:
         self.device = torch.device(first.device)
         self.active = torch.ones(self.n, device=self.device)
         self.active_seeds = list(range(self.n))
+        self.version = 0  # batched updates so far (the per-seed views' copies follow it)
         self.delay = int(getattr(first.config, "policy_delay", 1))
         self.updates = [int(a.updates) for a in agents]
         stacked = copy.copy(first)
@@ -306,6 +307,7 @@ class SeedStack:
         ``batch`` has a leading seed dimension. Returns the agent's per-seed metrics."""
         self.active = torch.tensor(active, dtype=torch.float32).to(self.device, non_blocking=True)
         self.active_seeds = [k for k, on in enumerate(active) if on]
+        self.version += 1
         metrics = self.agent.update(batch)
         for k, on in enumerate(active):
             self.updates[k] += bool(on)

@@ -22,6 +22,7 @@ iterations in ``ROOT/batched.csv``. Seeds wait only to align their delayed actor
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import sys
 import time
@@ -32,6 +33,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from torch import nn
 
 from bipedbench.agents.common import Batch
 from bipedbench.agents.seed_stack import SeedStack
@@ -43,17 +45,47 @@ ROUND_COLUMNS = ["iterations", "seeds", "updates", "waste", "seconds", "wall_tim
 
 
 class SeedAgentView:
-    """Seed k's agent as its Trainer sees it: acts with its own (stacked) weights; its
-    ``state_dict`` is the single-seed format, read back from the stack."""
+    """Seed k's agent as its Trainer sees it: its ``state_dict`` is the single-seed format,
+    read back from the stack; it acts and estimates Q with contiguous copies of its
+    networks, refreshed after every update, so that acting rounds exactly as in a
+    single-seed run (its stacked weights are transposed views, which round differently)."""
 
     def __init__(self, stack: SeedStack, k: int) -> None:
         self._stack, self._k, self._agent = stack, k, stack.seeds[k]
+        self._copy: Any = None
+        self._version = -1
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._agent, name)
 
     def state_dict(self) -> dict[str, Any]:
         return self._stack.seed_state_dict(self._k)
+
+    def _current(self) -> Any:
+        agent = self._agent
+        if self._copy is None:
+            self._copy = copy.copy(agent)
+            for name, value in vars(agent).items():
+                if isinstance(value, nn.Module):
+                    module = copy.deepcopy(value)
+                    for p in module.parameters():
+                        p.data = p.data.contiguous()
+                    setattr(self._copy, name, module)
+        if self._version != self._stack.version:
+            with torch.no_grad():
+                for name, value in vars(agent).items():
+                    if isinstance(value, nn.Module):
+                        mine = getattr(self._copy, name).parameters()
+                        for p_copy, p in zip(mine, value.parameters(), strict=True):
+                            p_copy.copy_(p)
+            self._version = self._stack.version
+        return self._copy
+
+    def act(self, obs_window: np.ndarray) -> np.ndarray:
+        return self._current().act(obs_window)
+
+    def q_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        return self._current().q_estimate(obs, action)
 
 
 def seed_dir(root: Path, seed: int) -> Path:
