@@ -1,0 +1,169 @@
+"""Batched seeds: is one stacked update of N seeds cheaper than N single-seed updates?
+
+Two measurements, each side by side in one process:
+
+- ``update`` (default): the isolated update at the paper's sizes (batch 100, Walker2d's
+  22 observations and 6 actions) of one single-seed agent and of a SeedStack of N seeds,
+  interleaved in ABBA blocks; per-seed speedup = N · t_single / t_stacked.
+- ``--end-to-end``: ``bipedbench run``'s training loop on Walker2d-pybullet-v1 with the
+  paper's reward: one single-seed run of S steps against one batched run of N seeds × S
+  steps (one after the other, in this process); per-seed speedup = N · t_single / t_batched.
+
+Both at ``--threads`` torch threads and the given matmul precisions (``highest`` = fp32,
+``medium`` = bf16 multiplies). ``--write`` puts the table into RESULTS.md.
+
+    python benchmarks/batched_seeds.py --agents td3,atd3_rnn --seeds 1,2,5,10 --write
+    python benchmarks/batched_seeds.py --end-to-end --agents td3 --seeds 5 --steps 3000 --write
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import torch
+
+sys.path.insert(0, str(Path(__file__).parent))
+from isolated_update import interleaved_seconds
+from results_file import update_results
+
+from bipedbench.agents import get_agent
+from bipedbench.agents.common import Batch
+from bipedbench.agents.seed_stack import SeedStack
+
+OBS, ACT, BATCH = 22, 6, 100
+
+
+def make_batch(window: int, shape: tuple[int, ...], seed: int = 0) -> Batch:
+    g = torch.Generator().manual_seed(seed)
+    return Batch(
+        obs=torch.randn(*shape, BATCH, window, OBS, generator=g),
+        action=torch.rand(*shape, BATCH, ACT, generator=g) * 2 - 1,
+        reward=torch.randn(*shape, BATCH, generator=g),
+        next_obs=torch.randn(*shape, BATCH, window, OBS, generator=g),
+        not_done=torch.ones(*shape, BATCH),
+        smoothing_noise=torch.randn(*shape, BATCH, ACT, generator=g),
+    )
+
+
+def build(agent: str, seed: int):
+    cls = get_agent(agent)
+    torch.manual_seed(seed)
+    return cls(OBS, ACT, cls.config_class(), torch.device("cpu"))
+
+
+def update_times(agent: str, n: int, blocks: int, per_block: int) -> tuple[float, float]:
+    """Median seconds of one single-seed update and of one stacked update of n seeds."""
+    single = build(agent, 0)
+    window = single.window
+    one = make_batch(window, ())
+    stack = SeedStack([build(agent, s) for s in range(n)])
+    many = make_batch(window, (n,))
+    everyone = [True] * n
+
+    def run_single(calls: int) -> None:
+        for _ in range(calls):
+            single.update(one)
+
+    def run_stacked(calls: int) -> None:
+        for _ in range(calls):
+            stack.step(everyone, many)
+
+    times = interleaved_seconds([run_single, run_stacked], blocks, per_block)
+    return statistics.median(times[0]), statistics.median(times[1])
+
+
+def end_to_end_times(agent: str, n: int, steps: int, precision: str) -> tuple[float, float]:
+    from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
+    from bipedbench.training.batched import BatchedTrainer
+
+    config = RunConfig(
+        agent=agent,
+        agent_config={},
+        train=TrainConfig(
+            steps=steps, start_steps=steps // 4, eval_every=10 * steps, eval_episodes=1
+        ),
+        env=EnvConfig("pybullet", "walker2d", None),
+        reward="paper",
+        matmul_precision=precision,
+    )
+    root = Path(tempfile.mkdtemp(prefix="batched_seeds_"))
+    threads = torch.get_num_threads()
+    single = Trainer(config, threads=threads)
+    single.start(root / "single")
+    t0 = time.perf_counter()
+    single.run(progress=False)
+    t_single = time.perf_counter() - t0
+    batched = BatchedTrainer(config, list(range(n)), threads=threads)
+    batched.start(root / "batched")
+    t0 = time.perf_counter()
+    batched.run(progress=False)
+    return t_single, time.perf_counter() - t0
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--agents", default="td3,atd3_rnn")
+    parser.add_argument("--seeds", default="1,2,5,10", help="Numbers of stacked seeds N.")
+    parser.add_argument("--precisions", default="highest,medium")
+    parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--blocks", type=int, default=6, help="ABBA blocks (update mode).")
+    parser.add_argument("--per-block", type=int, default=20, help="Timed updates per block.")
+    parser.add_argument("--end-to-end", action="store_true")
+    parser.add_argument("--steps", type=int, default=3000, help="Steps per seed (end-to-end).")
+    parser.add_argument("--write", action="store_true")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    torch.set_flush_denormal(True)
+    load = os.getloadavg()
+    rows = []
+    for precision in args.precisions.split(","):
+        torch.set_float32_matmul_precision(precision)
+        for agent in args.agents.split(","):
+            for n in (int(x) for x in args.seeds.split(",")):
+                if args.end_to_end:
+                    t1, tn = end_to_end_times(agent, n, args.steps, precision)
+                    unit, scale = "s", 1.0
+                else:
+                    t1, tn = update_times(agent, n, args.blocks, args.per_block)
+                    unit, scale = "ms", 1e3
+                row = (
+                    f"| {agent} | {precision} | {n} | {t1 * scale:.2f} {unit} | "
+                    f"{tn * scale:.2f} {unit} | {tn / t1:.2f}× | {n * t1 / tn:.2f}× |"
+                )
+                print(row, flush=True)
+                rows.append(row)
+    mode = "end-to-end" if args.end_to_end else "update"
+    what = (
+        f"one single-seed run of {args.steps:,} steps vs one batched run of N seeds × "
+        f"{args.steps:,} steps (Walker2d-pybullet-v1, `--reward paper`, training from step "
+        f"{args.steps // 4:,})"
+        if args.end_to_end
+        else f"isolated updates at batch {BATCH}, {args.blocks} ABBA blocks of "
+        f"{args.per_block} updates, medians"
+    )
+    command = "python benchmarks/batched_seeds.py " + " ".join(sys.argv[1:])
+    section_id = f"batched_seeds_{mode.replace('-', '_')}_{args.threads}t"
+    start, end = f"<!-- {section_id}:start -->", f"<!-- {section_id}:end -->"
+    cpu = platform.processor() or platform.machine()
+    header = (
+        f"{start}\n## Batched seeds ({mode}, {args.threads} thread(s))\n\n"
+        f"Command: `{command}`. {what}. Machine: {os.cpu_count()} CPUs ({cpu}), load "
+        f"average {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} at the start; torch "
+        f"{torch.__version__}, {args.threads} torch thread(s). Per-seed speedup = "
+        "N × single ÷ batched (the issue-15 targets at N = 5: fp32 ≥ 1.5×, bf16 ≥ 2.5×).\n\n"
+        "| agent | matmul precision | N seeds | single | batched (all N) | batched ÷ single "
+        "| per-seed speedup |\n|---|---|---:|---:|---:|---:|---:|\n"
+    )
+    if args.write:
+        update_results(header + "\n".join(rows) + f"\n{end}", start, end)
+
+
+if __name__ == "__main__":
+    main()
