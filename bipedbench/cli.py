@@ -300,14 +300,23 @@ def run(
     try:
         threads_arg = parse_threads(threads)
         if resume is not None:
-            allowed = {"resume", "steps", "device", "progress", "threads"}
+            allowed = {"resume", "steps", "device", "progress", "threads", "seeds"}
             given = [_flag(p) for p in ctx.params if p not in allowed and _given(ctx, p)]
             if given or ctx.args:
                 raise ConfigError(
                     "--resume continues a run with its saved config.json; only --steps, --device, "
-                    f"--threads and --[no-]progress may be given, not {', '.join(given + ctx.args)}"
+                    "--threads, --[no-]progress (and --seeds, for a batched run) may be given, "
+                    f"not {', '.join(given + ctx.args)}"
                 )
             batched_root = batched_seeds(resume)
+            if seeds is not None:
+                if batched_root is None:
+                    raise ConfigError(f"--seeds: {resume} is not a batched run (ROOT/s<seed>/)")
+                wanted = parse_seeds(seeds)
+                missing = sorted(set(wanted) - set(batched_root))
+                if missing:
+                    raise ConfigError(f"--seeds: {resume} has no seed(s) {missing}")
+                batched_root = wanted
             config = read_run_config(
                 resume if batched_root is None else seed_dir(resume, batched_root[0])
             )
@@ -640,6 +649,20 @@ reproduce_app = typer.Typer(help="Reproduce a paper's experiments with the suite
 app.add_typer(reproduce_app, name="reproduce")
 
 
+_BATCH_SEEDS_HELP = (
+    "on: the seeds of one configuration share a process (`bipedbench run --seeds`, split "
+    "over --jobs processes); off: a process per seed; auto (default): on with CUDA, off on "
+    "a CPU, where batched seeds measured no faster (benchmarks/RESULTS.md)."
+)
+
+
+_EXECUTOR_HELP = (
+    "local: subprocesses on this machine, --jobs at a time; ray: one Ray task per run (or "
+    "batch of seeds), retried if its worker dies; a local cluster of --jobs CPUs unless "
+    "--ray-address (pip install 'bipedbench[ray]'; docs/training.md)."
+)
+
+
 @reproduce_app.command("paper")
 def reproduce_paper(
     robot: Annotated[str, typer.Option(help="walker2d or atlas.")] = "walker2d",
@@ -656,7 +679,13 @@ def reproduce_paper(
     ] = None,
     out: Annotated[Path, typer.Option(help="Root directory of the runs.")] = Path("runs/paper"),
     jobs: Annotated[int, typer.Option(help="Runs at a time (one torch thread each).")] = 0,
-    executor: Annotated[str, typer.Option(help="local (subprocesses on this machine).")] = "local",
+    executor: Annotated[str, typer.Option(help=_EXECUTOR_HELP)] = "local",
+    batch_seeds: Annotated[str, typer.Option(help=_BATCH_SEEDS_HELP)] = "auto",
+    ray_address: Annotated[
+        str | None, typer.Option(help="--executor ray: a running cluster's address.")
+    ] = None,
+    ray_cpus: Annotated[float, typer.Option(help="--executor ray: CPUs per task.")] = 1.0,
+    ray_gpus: Annotated[float, typer.Option(help="--executor ray: GPUs per task.")] = 0.0,
     run_args: Annotated[
         str, typer.Option(help="Extra `bipedbench run` flags for every new run, e.g. for tests.")
     ] = "",
@@ -678,8 +707,6 @@ def reproduce_paper(
     from bipedbench.reproduce import paper_specs
 
     try:
-        if executor != "local":
-            raise ConfigError(f"--executor {executor!r}: only 'local' exists so far")
         specs = paper_specs(
             out,
             robot,
@@ -690,7 +717,7 @@ def reproduce_paper(
             shlex.split(run_args),
             q_error,
         )
-        _execute_run_set(specs, jobs)
+        _execute_run_set(specs, jobs, batch_seeds, executor, ray_address, ray_cpus, ray_gpus)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     dirs = [s.run_dir for s in specs]
@@ -714,7 +741,13 @@ def sweep(
     steps: Annotated[int | None, typer.Option(help="Steps per run (default: the paper's).")] = None,
     out: Annotated[Path, typer.Option(help="Root directory of the runs.")] = Path("runs/sweep"),
     jobs: Annotated[int, typer.Option(help="Runs at a time (one torch thread each).")] = 0,
-    executor: Annotated[str, typer.Option(help="local (subprocesses on this machine).")] = "local",
+    executor: Annotated[str, typer.Option(help=_EXECUTOR_HELP)] = "local",
+    batch_seeds: Annotated[str, typer.Option(help=_BATCH_SEEDS_HELP)] = "auto",
+    ray_address: Annotated[
+        str | None, typer.Option(help="--executor ray: a running cluster's address.")
+    ] = None,
+    ray_cpus: Annotated[float, typer.Option(help="--executor ray: CPUs per task.")] = 1.0,
+    ray_gpus: Annotated[float, typer.Option(help="--executor ray: GPUs per task.")] = 0.0,
     run_args: Annotated[str, typer.Option(help="Extra `bipedbench run` flags for new runs.")] = "",
 ) -> None:
     """Run a grid (agents × rewards × backends × robots × seeds) as ROOT/<config>/s<seed> run
@@ -728,8 +761,6 @@ def sweep(
         return [t.strip() for t in text.split(",") if t.strip()]
 
     try:
-        if executor != "local":
-            raise ConfigError(f"--executor {executor!r}: only 'local' exists so far")
         axes = {"agents": split(agents), "rewards": split(rewards), "backends": split(backends),
                 "robots": split(robots)}  # fmt: skip
         seed_list = parse_seeds(seeds)
@@ -748,20 +779,42 @@ def sweep(
         check_grid(axes["agents"], axes["rewards"], axes["backends"], axes["robots"])
         specs = grid_specs(out, axes["agents"], axes["rewards"], axes["backends"],
                            axes["robots"], seed_list, steps, shlex.split(run_args))  # fmt: skip
-        _execute_run_set(specs, jobs)
+        _execute_run_set(specs, jobs, batch_seeds, executor, ray_address, ray_cpus, ray_gpus)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     report([s.run_dir for s in specs], out=out / "report", similarity=False, episodes=1)
 
 
-def _execute_run_set(specs, jobs: int) -> None:
-    """Runs ``specs`` with the local executor (``jobs`` at a time, default one per core);
+def _execute_run_set(
+    specs,
+    jobs: int,
+    batch_seeds: str = "off",
+    executor: str = "local",
+    ray_address: str | None = None,
+    ray_cpus: float = 1.0,
+    ray_gpus: float = 0.0,
+) -> None:
+    """Runs ``specs`` with the chosen executor (``jobs`` at a time, default one per core);
     ``ValueError`` naming the runs that failed or did not finish."""
     import os
 
-    from bipedbench.reproduce import execute, run_state
+    from bipedbench.reproduce import execute, execute_ray, run_state
 
-    codes = execute(specs, jobs or max(1, len(os.sched_getaffinity(0))), typer.echo)
+    if executor not in ("local", "ray"):
+        raise ConfigError(f"--executor takes local or ray, got {executor!r}")
+    if batch_seeds not in ("auto", "on", "off"):
+        raise ConfigError(f"--batch-seeds takes auto, on or off, got {batch_seeds!r}")
+    if batch_seeds == "auto":
+        import torch
+
+        batch_seeds = "on" if torch.cuda.is_available() else "off"
+    jobs = jobs or max(1, len(os.sched_getaffinity(0)))
+    if executor == "ray":
+        codes = execute_ray(
+            specs, typer.echo, batch_seeds == "on", ray_address, ray_cpus, ray_gpus, jobs
+        )
+    else:
+        codes = execute(specs, jobs, typer.echo, batch_seeds=batch_seeds == "on")
     failed = [str(d) for d, code in codes.items() if code != 0]
     if failed:
         raise ConfigError(f"{len(failed)} run(s) failed (see their .log): {', '.join(failed)}")

@@ -13,7 +13,9 @@ run's best policy.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import shlex
 import shutil
 import subprocess
@@ -134,20 +136,59 @@ def run_state(spec: RunSpec) -> State:
     return "new"
 
 
+@dataclass(frozen=True)
+class Job:
+    """Runs that one process advances: one spec, or seeds of one configuration batched
+    (``bipedbench run --seeds``; their directories ``ROOT/<config>/s<seed>`` are the layout
+    of a batched run)."""
+
+    specs: tuple[RunSpec, ...]
+    state: State
+
+    @property
+    def name(self) -> str:
+        first = self.specs[0]
+        if len(self.specs) == 1:
+            return str(first.run_dir)
+        return f"{first.run_dir.parent}/s{{{','.join(str(s.seed) for s in self.specs)}}}"
+
+    @property
+    def log(self) -> Path:
+        first = self.specs[0]
+        if len(self.specs) == 1:
+            return first.log
+        return first.run_dir.parent / f"seeds-{'-'.join(str(s.seed) for s in self.specs)}.log"
+
+
 def command(spec: RunSpec, state: State) -> list[str]:
     """The ``bipedbench run`` command line that advances ``spec`` from ``state``."""
+    return job_command(Job((spec,), state))
+
+
+def job_command(job: Job) -> list[str]:
+    """The ``bipedbench run`` command line that advances every run of ``job``."""
     base = [sys.executable, "-m", "bipedbench.cli", "run"]
     common = ["--threads", "1", "--no-progress"]
-    if state == "resume":
-        return [*base, "--resume", str(spec.run_dir), "--steps", str(spec.steps), *common]
-    return [*base, *spec.args, "--out", str(spec.run_dir), *common]
+    first = job.specs[0]
+    if len(job.specs) == 1:
+        if job.state == "resume":
+            return [*base, "--resume", str(first.run_dir), "--steps", str(first.steps), *common]
+        return [*base, *first.args, "--out", str(first.run_dir), *common]
+    seeds = ",".join(str(s.seed) for s in job.specs)
+    root = str(first.run_dir.parent)
+    if job.state == "resume":
+        return [*base, "--resume", root, "--seeds", seeds, "--steps", str(first.steps), *common]
+    args = list(first.args)
+    i = args.index("--seed")
+    del args[i : i + 2]
+    return [*base, *args, "--seeds", seeds, "--out", root, *common]
 
 
-def execute(specs: list[RunSpec], jobs: int, echo=print) -> dict[Path, int]:
-    """Runs every unfinished spec, ``jobs`` at a time; returns each started run's exit code."""
-    if jobs < 1:
-        raise ValueError(f"jobs must be ≥ 1, got {jobs}")
-    pending = []
+def plan(specs: list[RunSpec], jobs: int, batch_seeds: bool, echo=print) -> list[Job]:
+    """The jobs that advance every unfinished spec. With ``batch_seeds`` the seeds of one
+    configuration in the same state share a process, split into at most ``jobs`` balanced
+    groups (one process per core)."""
+    pending: list[tuple[RunSpec, State]] = []
     for spec in specs:
         state = run_state(spec)
         if state == "finished":
@@ -157,27 +198,128 @@ def execute(specs: list[RunSpec], jobs: int, echo=print) -> dict[Path, int]:
             # Killed before its first checkpoint: nothing to resume from.
             shutil.rmtree(spec.run_dir)
         pending.append((spec, state))
-    running: list[tuple[RunSpec, subprocess.Popen, object]] = []
+    if not batch_seeds:
+        return [Job((spec,), state) for spec, state in pending]
+    groups: dict[tuple, list[RunSpec]] = {}
+    for spec, state in pending:
+        args = list(spec.args)
+        if "--seed" in args:
+            i = args.index("--seed")
+            del args[i : i + 2]
+        groups.setdefault((spec.run_dir.parent, tuple(args), spec.steps, state), []).append(spec)
+    out = []
+    for (_, _, _, state), members in groups.items():
+        parts = min(len(members), max(1, jobs))
+        for i in range(parts):
+            chunk = members[i::parts]
+            out.append(Job(tuple(chunk), state))
+    return out
+
+
+def execute(
+    specs: list[RunSpec], jobs: int, echo=print, batch_seeds: bool = False
+) -> dict[Path, int]:
+    """Runs every unfinished spec, ``jobs`` processes at a time; returns each started run's
+    exit code (a batched process's for each of its seeds)."""
+    if jobs < 1:
+        raise ValueError(f"jobs must be ≥ 1, got {jobs}")
+    pending = plan(specs, jobs, batch_seeds, echo)
+    running: list[tuple[Job, subprocess.Popen, object]] = []
     codes: dict[Path, int] = {}
     while pending or running:
         while pending and len(running) < jobs:
-            spec, state = pending.pop(0)
-            spec.run_dir.parent.mkdir(parents=True, exist_ok=True)
-            cmd = command(spec, state)
-            log = spec.log.open("a")
+            job = pending.pop(0)
+            job.specs[0].run_dir.parent.mkdir(parents=True, exist_ok=True)
+            cmd = job_command(job)
+            log = job.log.open("a")
             log.write(f"\n$ {shlex.join(cmd)}\n")
             log.flush()
-            echo(f"{'resuming' if state == 'resume' else 'starting'}: {spec.run_dir}")
-            running.append((spec, subprocess.Popen(cmd, stdout=log, stderr=log), log))
+            echo(f"{'resuming' if job.state == 'resume' else 'starting'}: {job.name}")
+            running.append((job, subprocess.Popen(cmd, stdout=log, stderr=log), log))
         time.sleep(0.2)
         for item in list(running):
-            spec, proc, log = item
+            job, proc, log = item
             if proc.poll() is not None:
                 log.close()
-                codes[spec.run_dir] = proc.returncode
+                for spec in job.specs:
+                    codes[spec.run_dir] = proc.returncode
                 running.remove(item)
                 echo(
-                    f"{'done' if proc.returncode == 0 else 'failed'}: {spec.run_dir} "
-                    f"(exit {proc.returncode}; log {spec.log})"
+                    f"{'done' if proc.returncode == 0 else 'failed'}: {job.name} "
+                    f"(exit {proc.returncode}; log {job.log})"
                 )
+    return codes
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child before exec
+    """The run dies with the Ray worker that started it (Linux), so that a retried task
+    never races an orphan of the killed one on the same run directory."""
+    import ctypes
+    import signal
+
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+
+def run_job(job: Job, batch_seeds: bool) -> int:
+    """Advances ``job`` from whatever state its directories are in now (a Ray task: a retry
+    after a lost worker resumes from the last checkpoint); returns the exit code."""
+    job.log.parent.mkdir(parents=True, exist_ok=True)
+    job.log.with_suffix(".pid").write_text(str(os.getpid()))
+    code = 0
+    with job.log.open("a") as log:
+        for part in plan(list(job.specs), 1, batch_seeds, echo=lambda _: None):
+            cmd = job_command(part)
+            log.write(f"\n$ {shlex.join(cmd)}\n")
+            log.flush()
+            done = subprocess.run(cmd, stdout=log, stderr=log, preexec_fn=_die_with_parent)
+            code = code or done.returncode
+    return code
+
+
+def execute_ray(
+    specs: list[RunSpec],
+    echo=print,
+    batch_seeds: bool = False,
+    address: str | None = None,
+    num_cpus: float = 1,
+    num_gpus: float = 0,
+    local_cpus: int | None = None,
+    retries: int = 3,
+) -> dict[Path, int]:
+    """Runs every unfinished spec as Ray tasks (one per job, ``num_cpus``/``num_gpus``
+    each, retried up to ``retries`` times when a worker dies); the run directories must be
+    on a filesystem every node sees. ``address``: an existing cluster (``ray start
+    --head`` on one machine, ``ray start --address HEAD:6379`` on the others), or ``None``
+    for a local one with ``local_cpus`` CPUs."""
+    try:
+        import ray
+    except ImportError:
+        raise ValueError("--executor ray needs Ray: pip install 'bipedbench[ray]'") from None
+    jobs = plan(specs, max(1, int(local_cpus or 1)), batch_seeds, echo)
+    if not jobs:
+        return {}
+    if not ray.is_initialized():
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=local_cpus, log_to_driver=False, include_dashboard=False)
+    task = ray.remote(num_cpus=num_cpus, num_gpus=num_gpus, max_retries=retries)(run_job)
+    refs = {}
+    for job in jobs:
+        echo(f"{'resuming' if job.state == 'resume' else 'starting'} (ray): {job.name}")
+        refs[task.remote(job, batch_seeds)] = job
+    codes: dict[Path, int] = {}
+    remaining = list(refs)
+    while remaining:
+        ready, remaining = ray.wait(remaining, num_returns=1)
+        job = refs[ready[0]]
+        try:
+            code = ray.get(ready[0])
+        except ray.exceptions.RayError as exc:  # retries exhausted
+            echo(f"failed: {job.name} ({type(exc).__name__})")
+            code = -1
+        for spec in job.specs:
+            codes[spec.run_dir] = code
+        echo(f"{'done' if code == 0 else 'failed'}: {job.name} (exit {code}; log {job.log})")
     return codes

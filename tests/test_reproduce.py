@@ -124,3 +124,68 @@ def test_sweep_runs_a_grid_resumably(tmp_path):
     assert again.exit_code == 0 and again.output.count("finished: ") == 2, again.output
     bad = CliRunner().invoke(app, ["sweep", "--agents", "sac", "--out", str(tmp_path / "b")])
     assert bad.exit_code == 1 and "unknown agent 'sac'" in bad.output
+
+
+def _sweep(root: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "bipedbench.cli", "sweep", "--backends", "mujoco",
+            "--rewards", "paper_rd", "--seeds", "2", "--steps", "900", "--out", str(root),
+            "--run-args", TINY, *extra]  # fmt: skip
+
+
+def _kill_when_checkpointed(proc: subprocess.Popen, *checkpoints: Path, pid_of=None) -> None:
+    deadline = time.monotonic() + 180
+    while time.monotonic() < deadline and proc.poll() is None:
+        if all(c.exists() for c in checkpoints):
+            break
+        time.sleep(0.1)
+    assert all(c.exists() for c in checkpoints), "the runs never checkpointed"
+    if pid_of is None:
+        os.killpg(proc.pid, signal.SIGKILL)  # the whole sweep, as a lost session would
+        proc.wait()
+    else:
+        os.kill(int(pid_of.read_text()), signal.SIGKILL)  # one Ray worker only
+
+
+def test_batched_sweep_runs_seeds_in_one_process_and_resumes_after_a_kill(tmp_path):
+    root = tmp_path / "sweep"
+    cfg = root / "td3-paper_rd-walker2d-mujoco"
+    args = _sweep(root, "--batch-seeds", "on", "--jobs", "1")
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True)  # fmt: skip
+    _kill_when_checkpointed(
+        proc, *(cfg / f"s{seed}" / "checkpoints" / "latest.json" for seed in (0, 1))
+    )
+    done = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert f"resuming: {cfg}/s{{0,1}}" in done.stdout, done.stdout
+    log = (cfg / "seeds-0-1.log").read_text()
+    assert "--seeds 0,1 --out" in log and "--resume" in log  # one process for both seeds
+    for seed in (0, 1):
+        with (cfg / f"s{seed}" / "evaluations.csv").open() as f:
+            steps = [int(r["step"]) for r in csv.DictReader(f)]
+        assert steps == [150, 300, 450, 600, 750, 900], "resumed where it stopped"
+
+
+def test_ray_sweep_finishes_every_run_after_a_worker_is_killed(tmp_path):
+    """A real local Ray cluster (2 CPUs); the worker running one run is SIGKILLed mid-run:
+    Ray retries the task, which resumes the run from its checkpoint."""
+    root = tmp_path / "sweep"
+    cfg = root / "td3-paper_rd-walker2d-mujoco"
+    args = _sweep(root, "--executor", "ray", "--jobs", "2", "--batch-seeds", "off")
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)  # fmt: skip
+    try:
+        checkpoint = cfg / "s0" / "checkpoints" / "latest.json"
+        _kill_when_checkpointed(proc, checkpoint, pid_of=cfg / "s0.pid")
+        output, _ = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 0, output
+    assert output.count("done: ") == 2, output
+    log = (cfg / "s0.log").read_text()
+    assert "--resume" in log, "the retried task resumed the killed run"
+    for seed in (0, 1):
+        with (cfg / f"s{seed}" / "evaluations.csv").open() as f:
+            steps = [int(r["step"]) for r in csv.DictReader(f)]
+        assert steps == [150, 300, 450, 600, 750, 900]
