@@ -249,6 +249,7 @@ class SeedStack:
         self.device = torch.device(first.device)
         self.active = torch.ones(self.n, device=self.device)
         self.active_seeds = list(range(self.n))
+        self._masks: dict[tuple[bool, ...], torch.Tensor] = {}
         self.version = 0  # batched updates so far (the per-seed views' copies follow it)
         self.delay = int(getattr(first.config, "policy_delay", 1))
         self.updates = [int(a.updates) for a in agents]
@@ -305,8 +306,11 @@ class SeedStack:
     def step(self, active: Sequence[bool], batch: Any) -> dict[str, torch.Tensor]:
         """One batched update of the seeds marked ``active`` (the others do not move);
         ``batch`` has a leading seed dimension. Returns the agent's per-seed metrics."""
-        self.active = torch.tensor(active, dtype=torch.float32).to(self.device, non_blocking=True)
-        self.active_seeds = [k for k, on in enumerate(active) if on]
+        key = tuple(bool(on) for on in active)
+        if key not in self._masks:  # device copies of the masks seen so far: no transfer
+            self._masks[key] = torch.tensor(key, dtype=torch.float32, device=self.device)
+        self.active = self._masks[key]
+        self.active_seeds = [k for k, on in enumerate(key) if on]
         self.version += 1
         metrics = self.agent.update(batch)
         for k, on in enumerate(active):
