@@ -9,11 +9,17 @@ Two measurements, each side by side in one process:
   paper's reward: one single-seed run of S steps against one batched run of N seeds × S
   steps (one after the other, in this process); per-seed speedup = N · t_single / t_batched.
 
+- ``--whole-machine``: what a user would run to train N seeds of TD3 on this machine, each
+  S steps, all processes at once with one torch thread each: N SB3 TD3 processes; N
+  bipedbench single-seed processes; one bipedbench process per core with the seeds batched.
+  Wall time until the last process ends.
+
 Both at ``--threads`` torch threads and the given matmul precisions (``highest`` = fp32,
 ``medium`` = bf16 multiplies). ``--write`` puts the table into RESULTS.md.
 
     python benchmarks/batched_seeds.py --agents td3,atd3_rnn --seeds 1,2,5,10 --write
     python benchmarks/batched_seeds.py --end-to-end --agents td3 --seeds 5 --steps 3000 --write
+    python benchmarks/batched_seeds.py --whole-machine --seeds 5 --steps 3000 --write
 """
 
 from __future__ import annotations
@@ -107,6 +113,68 @@ def end_to_end_times(agent: str, n: int, steps: int, precision: str) -> tuple[fl
     return t_single, time.perf_counter() - t0
 
 
+SB3_WORKER = """
+import sys, numpy as np, torch, gymnasium as gym
+from stable_baselines3 import TD3
+from stable_baselines3.common.noise import NormalActionNoise
+import bipedbench
+torch.set_num_threads(1)
+seed, steps = int(sys.argv[1]), int(sys.argv[2])
+env = gym.make("bipedbench/Walker2d-pybullet-v1")
+n = env.action_space.shape[0]
+TD3("MlpPolicy", env, learning_rate=1e-3, buffer_size=1_000_000, learning_starts=steps // 4,
+    batch_size=100, tau=0.005, gamma=0.99, train_freq=(1, "episode"), gradient_steps=-1,
+    action_noise=NormalActionNoise(np.zeros(n), 0.1 * np.ones(n)), policy_delay=2,
+    target_policy_noise=0.2, target_noise_clip=0.5, policy_kwargs={"net_arch": [400, 300]},
+    seed=seed, device="cpu").learn(total_timesteps=steps)
+"""
+
+
+def seed_list(seeds: list[int]) -> str:
+    """``--seeds`` text for these seeds (a bare number would mean a count)."""
+    return ",".join(map(str, seeds)) if len(seeds) > 1 else f"{seeds[0]}-{seeds[0]}"
+
+
+def whole_machine(n: int, steps: int, cores: int) -> list[tuple[str, float]]:
+    """Wall seconds of each way to train n TD3 seeds of ``steps`` steps at once."""
+    import subprocess
+
+    root = Path(tempfile.mkdtemp(prefix="whole_machine_"))
+    run = [sys.executable, "-m", "bipedbench.cli", "run", "--backend", "pybullet", "--agent"]
+    run += ["td3", "--reward", "default", "--steps", str(steps), "--start-steps"]
+    run += [str(steps // 4), "--eval-every", str(10 * steps), "--eval-episodes", "1"]
+    run += ["--threads", "1", "--no-progress"]
+
+    def wall(commands: list[list[str]]) -> float:
+        t0 = time.perf_counter()
+        procs = [subprocess.Popen(c, stdout=subprocess.DEVNULL) for c in commands]
+        if any(p.wait() != 0 for p in procs):
+            raise RuntimeError(f"a process failed: {commands}")
+        return time.perf_counter() - t0
+
+    groups = [list(range(n))[i::cores] for i in range(min(cores, n))]
+    return [
+        (
+            f"{n} SB3 TD3 processes",
+            wall([[sys.executable, "-c", SB3_WORKER, str(s), str(steps)] for s in range(n)]),
+        ),
+        (
+            f"{n} bipedbench single-seed processes",
+            wall([[*run, "--seed", str(s), "--out", str(root / f"single{s}")] for s in range(n)]),
+        ),
+        (
+            f"{len(groups)} bipedbench processes, seeds batched "
+            f"({' + '.join(str(len(g)) for g in groups)})",
+            wall(
+                [
+                    [*run, "--seeds", seed_list(g), "--out", str(root / f"batch{i}")]
+                    for i, g in enumerate(groups)
+                ]
+            ),
+        ),
+    ]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--agents", default="td3,atd3_rnn")
@@ -116,12 +184,16 @@ def main() -> None:
     parser.add_argument("--blocks", type=int, default=6, help="ABBA blocks (update mode).")
     parser.add_argument("--per-block", type=int, default=20, help="Timed updates per block.")
     parser.add_argument("--end-to-end", action="store_true")
+    parser.add_argument("--whole-machine", action="store_true")
     parser.add_argument("--steps", type=int, default=3000, help="Steps per seed (end-to-end).")
     parser.add_argument("--write", action="store_true")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     torch.set_flush_denormal(True)
     load = os.getloadavg()
+    if args.whole_machine:
+        write_whole_machine(args, load)
+        return
     rows = []
     for precision in args.precisions.split(","):
         torch.set_float32_matmul_precision(precision)
@@ -163,6 +235,33 @@ def main() -> None:
     )
     if args.write:
         update_results(header + "\n".join(rows) + f"\n{end}", start, end)
+
+
+def write_whole_machine(args: argparse.Namespace, load: tuple[float, ...]) -> None:
+    n, cores = int(args.seeds.split(",")[0]), os.cpu_count() or 1
+    results = whole_machine(n, args.steps, cores)
+    sb3 = results[0][1]
+    rows = [f"| {name} | {t:.0f} s | {sb3 / t:.2f}× |" for name, t in results]
+    print("\n".join(rows))
+    command = "python benchmarks/batched_seeds.py " + " ".join(sys.argv[1:])
+    start, end = (
+        "<!-- batched_seeds_whole_machine:start -->",
+        "<!-- batched_seeds_whole_machine:end -->",
+    )
+    section = (
+        f"{start}\n## Batched seeds: the whole machine, {n} TD3 seeds\n\n"
+        f"Command: `{command}`. {n} seeds × {args.steps:,} steps of TD3 on "
+        "Walker2d-pybullet-v1 (`--reward default`, training from step "
+        f"{args.steps // 4:,}, the paper's hyper-parameters; SB3 2.x TD3 with the same), all "
+        f"processes started at once, one torch thread each, on {cores} CPUs; load average "
+        f"{load[0]:.2f} at the start. Wall time until the last one ended (the issue-15 "
+        "target: one process per core with seeds batched ≥ 2× sooner than the SB3 "
+        "processes).\n\n| way | wall time | × SB3 |\n|---|---:|---:|\n"
+        + "\n".join(rows)
+        + f"\n{end}"
+    )
+    if args.write:
+        update_results(section, start, end)
 
 
 if __name__ == "__main__":

@@ -827,6 +827,8 @@ def parse_seeds(text: str) -> list[int]:
     """``5`` → 0…4; ``0,3,7``; ``2-4`` → 2, 3, 4; combinations ``0-2,7``."""
     text = text.strip()
     if text.isdigit():
+        if int(text) == 0:
+            raise ConfigError("--seeds 0: a bare N means seeds 0…N−1; for seed 0 alone give 0-0")
         return list(range(int(text)))
     seeds: list[int] = []
     try:

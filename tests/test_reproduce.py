@@ -25,7 +25,7 @@ def test_seed_lists_and_bad_input():
     assert parse_seeds("3") == [0, 1, 2]
     assert parse_seeds("0,3,7") == [0, 3, 7]
     assert parse_seeds("2-4,9") == [2, 3, 4, 9]
-    for bad in ("a", "1,1", "3-x"):
+    for bad in ("a", "1,1", "3-x", "0"):
         with pytest.raises(ValueError, match="--seeds"):
             parse_seeds(bad)
     with pytest.raises(ValueError, match="unknown method"):
