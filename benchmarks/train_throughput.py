@@ -15,9 +15,10 @@ episodes, each followed by its updates), the same way for every candidate:
 
 - env-steps/s: end-to-end (acting, simulating, storing, sampling, updating);
 - updates/s in training: updates ÷ time inside the training call (sampling included);
-- GFLOP/s: useful matmul FLOPs of an update (``benchmarks/flops.py``) × the isolated update
-  rate (fixed batch, no sampling), as a fraction of the 1024³ fp32 matmul rate measured
-  right after it at the same thread count (so a slower machine moves both alike).
+- GFLOP/s: useful matmul FLOPs of an update (``isolated_update.update_flops``) × the
+  isolated update rate (fixed batch, no sampling), as a fraction of the 1024³ fp32 matmul
+  rate measured right after it at the same thread count (so a slower machine moves both
+  alike).
 """
 
 from __future__ import annotations
@@ -38,8 +39,7 @@ import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from flops import update_flops
-from isolated_update import update_rate
+from isolated_update import update_flops, update_rate
 from results_file import update_results
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"

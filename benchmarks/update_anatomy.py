@@ -1,7 +1,7 @@
 """Benchmark: where an update's time goes, and how close to the matmul peak it could get.
 
 Isolated updates (fixed batch of 100, paper sizes, denormals flushed, as in
-``update_ablation.py``) of TD3, ATD3 and ATD3_RNN, split into:
+the removed ``update_ablation.py``) of TD3, ATD3 and ATD3_RNN, split into:
 
 - **matmuls**: every matrix-multiply call of the update (forward and backward), each timed
   on its own from inside a ``TorchDispatchMode`` (the ATen call below Python: the kernel,
@@ -16,12 +16,13 @@ block times plain updates, then as many instrumented ones, then replays each dis
 matmul call of them (same shapes and strides) back to back with hot caches, then measures
 the 1024³ fp32 matmul rate. The table gives medians over blocks of each part's time and
 share, and of three fractions of the block's own matmul rate: the update as it is (useful
-FLOPs from ``flops.py`` over the whole update time, as ``train_throughput.py`` reports it),
+FLOPs from ``isolated_update.update_flops`` over the whole update time, as
+``train_throughput.py`` reports it),
 the ceiling if the rest cost nothing (over matmuls + optimiser and targets) and the matmuls
 alone; and the matmul rate inside the update against the hot replay. Usage::
 
-    python benchmarks/update_breakdown.py --threads 1            # prints the tables
-    python benchmarks/update_breakdown.py --threads 1 --write    # also updates RESULTS.md
+    python benchmarks/update_anatomy.py --threads 1            # prints the tables
+    python benchmarks/update_anatomy.py --threads 1 --write    # also updates RESULTS.md
 """
 
 from __future__ import annotations
@@ -41,8 +42,7 @@ import torch
 from torch.utils._python_dispatch import TorchDispatchMode
 
 sys.path.insert(0, str(Path(__file__).parent))
-from flops import update_flops
-from isolated_update import random_batch
+from isolated_update import random_batch, update_flops
 from results_file import update_results
 from train_throughput import cpu_model, matmul_gflops
 
@@ -227,9 +227,9 @@ def main() -> None:
     rows = [breakdown(a, args.blocks, args.updates) for a in agents]
     peaks = [b.peak for r in rows for b in r.blocks]
     # one RESULTS.md section per thread count
-    section = "update_breakdown" + ("" if args.threads == 1 else f"_{args.threads}threads")
+    section = "update_anatomy" + ("" if args.threads == 1 else f"_{args.threads}threads")
     start, end = f"<!-- {section}:start -->", f"<!-- {section}:end -->"
-    command = "python benchmarks/update_breakdown.py " + " ".join(sys.argv[1:])
+    command = "python benchmarks/update_anatomy.py " + " ".join(sys.argv[1:])
     text = (
         f"{start}\n## Where an update's time goes, {args.threads} thread(s)\n\n"
         f"Command: `{command.replace(' --write', '').strip()}`. Machine: {cpu_model()}, "
