@@ -8,7 +8,8 @@ A third-party package adds an agent through the entry-point group ``bipedbench.a
 where ``MyAgent`` follows :class:`bipedbench.agents.common.Agent` (a ``config_class``
 dataclass, built as ``MyAgent(obs_dim, act_dim, config, device)``). Entry points are read once,
 the first time the registry is used; a name that clashes with a registered agent, or an entry
-point that cannot be loaded, is an :class:`AgentRegistryError`.
+point that cannot be loaded, or whose config breaks the agent contract
+(:mod:`bipedbench.agents.contract`), is an :class:`AgentRegistryError`.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import torch
 from bipedbench.agents.atd3 import ATD3, ATD3Config
 from bipedbench.agents.atd3_rnn import ATD3RNN, ATD3RNNConfig
 from bipedbench.agents.common import Agent, Batch
+from bipedbench.agents.contract import AgentContractError, check_config_class
 from bipedbench.agents.td3 import TD3, TD3Config
 from bipedbench.registry import Registry
 
@@ -38,6 +40,7 @@ __all__ = [
     "ATD3Config",
     "ATD3RNNConfig",
     "Agent",
+    "AgentContractError",
     "AgentRegistryError",
     "Batch",
     "TD3Config",
@@ -107,4 +110,8 @@ def _load_entry_points(registry: Registry[type]) -> None:
             raise AgentRegistryError(
                 f"{where} must name an agent class with a dataclass `config_class`, got {cls!r}"
             )
+        try:
+            check_config_class(ep.name, cls)
+        except AgentContractError as exc:
+            raise AgentRegistryError(f"{exc} ({where})") from None
         registry.register(ep.name, cls)

@@ -51,9 +51,11 @@ class TinyAgent:
 '''
 
 
-def install_plugin(root: Path, dist: str, entry_points: dict[str, str]) -> None:
+def install_plugin(
+    root: Path, dist: str, entry_points: dict[str, str], source: str = TINY_AGENT
+) -> None:
     """A minimal installed distribution (module + dist-info) under ``root``."""
-    (root / f"{dist}_mod.py").write_text(TINY_AGENT)
+    (root / f"{dist}_mod.py").write_text(source)
     info = root / f"{dist}-0.1.dist-info"
     info.mkdir()
     (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {dist}\nVersion: 0.1\n")
@@ -129,3 +131,49 @@ def test_entry_point_must_be_an_agent_class(plugin_path: Path) -> None:
     install_plugin(plugin_path, "tinybad", {"bad": "tinybad_mod:TinyConfig"})
     with pytest.raises(AgentRegistryError, match="config_class"):
         agent_registry()
+
+
+BROKEN = {
+    "no default": (
+        ("    gain: float = 0.5\n", "    gain: float\n"),
+        "config field 'gain' needs a default",
+    ),
+    "unsupported type": (
+        ("    gain: float = 0.5\n", "    gain: object = None\n"),
+        "config field 'gain' has type",
+    ),
+    "update returns floats": (
+        ('return {"critic_loss": batch.reward.mean()}', 'return {"critic_loss": 1.0}'),
+        "update() metric 'critic_loss' must be a 0-d tensor, got float",
+    ),
+    "numpy in state_dict": (
+        ('return {"calls": self.calls}', 'return {"calls": np.zeros(3)}'),
+        "state_dict() holds a numpy.ndarray at calls",
+    ),
+    "bad window": (
+        ("self.config, self.window, self.act_dim = config, 1, act_dim",
+         "self.config, self.window, self.act_dim = config, 0, act_dim"),
+        "`window` must be an int ≥ 1",
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", list(BROKEN))
+def test_plugin_contract_is_checked_before_anything_runs(
+    case: str, plugin_path: Path, tmp_path: Path
+) -> None:
+    """Each broken rule: one line naming the agent and the rule; no run directory."""
+    (old, new), message = BROKEN[case]
+    assert old in TINY_AGENT
+    dist = "tiny" + case.replace(" ", "").replace("_", "")[:10]
+    install_plugin(
+        plugin_path, dist, {"tinyx": f"{dist}_mod:TinyAgent"}, TINY_AGENT.replace(old, new)
+    )
+    out = tmp_path / "run"
+    args = ["run", "--env", "Pendulum-v1", "--agent", "tinyx", "--steps", "600"]
+    args += ["--start-steps", "200", "--no-progress", "--out", str(out)]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 1, result.output
+    assert message in result.output and "tinyx" in result.output, result.output
+    assert "Traceback" not in result.output
+    assert not out.exists()

@@ -31,6 +31,7 @@ import torch
 
 from bipedbench.agents import get_agent
 from bipedbench.agents.common import Batch
+from bipedbench.agents.contract import check_agent, check_update_result
 from bipedbench.analysis.q_error import (
     QErrorConfig,
     StateReservoir,
@@ -228,6 +229,8 @@ class Trainer:
             self.tuner = ThreadTuner(candidate_counts(usable_cores()))
         torch.manual_seed(train.seed)
         self.agent = agent_cls(self.obs_dim, self.act_dim, self.agent_config, self.device)
+        check_agent(config.agent, self.agent, self.obs_dim, self.act_dim)
+        self._update_checked = False
         self.buffer = ReplayBuffer(train.buffer_size, self.obs_dim, self.act_dim, self.agent.window)
         self.rng = np.random.default_rng(train.seed)
         self.reservoir: StateReservoir | None = None
@@ -522,9 +525,11 @@ class Trainer:
 
             def update(j: int, tensors: dict[str, torch.Tensor] = tensors) -> None:
                 part = slice(j * batch_size, (j + 1) * batch_size)
-                for key, value in self.agent.update(
-                    Batch(**{k: v[part] for k, v in tensors.items()})
-                ).items():
+                metrics = self.agent.update(Batch(**{k: v[part] for k, v in tensors.items()}))
+                if not self._update_checked:
+                    check_update_result(self.config.agent, metrics)
+                    self._update_checked = True
+                for key, value in metrics.items():
                     sums[key] = sums[key] + value if key in sums else value
                     counts[key] = counts.get(key, 0) + 1
 
