@@ -25,6 +25,7 @@ Both at ``--threads`` torch threads and the given matmul precisions (``highest``
 from __future__ import annotations
 
 import argparse
+import csv
 import os
 import platform
 import statistics
@@ -85,7 +86,9 @@ def update_times(agent: str, n: int, blocks: int, per_block: int) -> tuple[float
     return statistics.median(times[0]), statistics.median(times[1])
 
 
-def end_to_end_times(agent: str, n: int, steps: int, precision: str) -> tuple[float, float]:
+def end_to_end_times(agent: str, n: int, steps: int, precision: str) -> tuple[float, float, float]:
+    """Seconds of one single-seed run, of one batched run of n seeds, and the batched run's
+    waste (the share of masked seed slots, from its batched.csv)."""
     from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
     from bipedbench.training.batched import BatchedTrainer
 
@@ -110,7 +113,17 @@ def end_to_end_times(agent: str, n: int, steps: int, precision: str) -> tuple[fl
     batched.start(root / "batched")
     t0 = time.perf_counter()
     batched.run(progress=False)
-    return t_single, time.perf_counter() - t0
+    t_batched = time.perf_counter() - t0
+    with (root / "batched" / "batched.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    slots = sum(int(r["seeds"]) * _window(rows, i) for i, r in enumerate(rows))
+    updates = sum(int(r["updates"]) for r in rows)
+    return t_single, t_batched, 1.0 - updates / slots if slots else float("nan")
+
+
+def _window(rows: list[dict[str, str]], i: int) -> int:
+    """Iterations covered by row i of batched.csv (its ``iterations`` is cumulative)."""
+    return int(rows[i]["iterations"]) - (int(rows[i - 1]["iterations"]) if i else 0)
 
 
 SB3_WORKER = """
@@ -199,15 +212,16 @@ def main() -> None:
         torch.set_float32_matmul_precision(precision)
         for agent in args.agents.split(","):
             for n in (int(x) for x in args.seeds.split(",")):
+                waste = ""
                 if args.end_to_end:
-                    t1, tn = end_to_end_times(agent, n, args.steps, precision)
-                    unit, scale = "s", 1.0
+                    t1, tn, w = end_to_end_times(agent, n, args.steps, precision)
+                    unit, scale, waste = "s", 1.0, f" {100 * w:.1f} % |"
                 else:
                     t1, tn = update_times(agent, n, args.blocks, args.per_block)
                     unit, scale = "ms", 1e3
                 row = (
                     f"| {agent} | {precision} | {n} | {t1 * scale:.2f} {unit} | "
-                    f"{tn * scale:.2f} {unit} | {tn / t1:.2f}× | {n * t1 / tn:.2f}× |"
+                    f"{tn * scale:.2f} {unit} | {tn / t1:.2f}× | {n * t1 / tn:.2f}× |{waste}"
                 )
                 print(row, flush=True)
                 rows.append(row)
@@ -231,7 +245,12 @@ def main() -> None:
         f"{torch.__version__}, {args.threads} torch thread(s). Per-seed speedup = "
         "N × single ÷ batched (the issue-15 targets at N = 5: fp32 ≥ 1.5×, bf16 ≥ 2.5×).\n\n"
         "| agent | matmul precision | N seeds | single | batched (all N) | batched ÷ single "
-        "| per-seed speedup |\n|---|---|---:|---:|---:|---:|---:|\n"
+        "| per-seed speedup |"
+        + (
+            " waste (masked slots) |\n|---|---|---:|---:|---:|---:|---:|---:|\n"
+            if args.end_to_end
+            else "\n|---|---|---:|---:|---:|---:|---:|\n"
+        )
     )
     if args.write:
         update_results(header + "\n".join(rows) + f"\n{end}", start, end)

@@ -32,6 +32,7 @@ import os
 import statistics
 import sys
 import time
+import types
 from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -47,6 +48,8 @@ from results_file import update_results
 from train_throughput import cpu_model, matmul_gflops
 
 from bipedbench.agents import get_agent
+from bipedbench.agents.common import Batch
+from bipedbench.agents.seed_stack import SeedStack
 
 AGENTS = ("td3", "atd3", "atd3_rnn")
 aten = torch.ops.aten
@@ -167,13 +170,33 @@ def hot_seconds(call: tuple[Any, tuple[Any, ...], dict[str, Any]], reps: int = 2
     return (time.perf_counter() - t0) / reps
 
 
-def breakdown(agent: str, blocks: int, per_block: int) -> Breakdown:
+def breakdown(agent: str, blocks: int, per_block: int, seeds: int = 1) -> Breakdown:
     """``blocks`` rounds of: ``per_block`` plain updates, as many recorded ones, the recorded
-    matmul calls replayed hot, a short peak measurement (so a load change hits all alike)."""
+    matmul calls replayed hot, a short peak measurement (so a load change hits all alike).
+    With ``seeds`` > 1: the stacked update of that many seeds (``bipedbench run --seeds``)."""
     cls = get_agent(agent)
-    torch.manual_seed(0)
-    model = cls(22, 6, cls.config_class(), torch.device("cpu"))
-    batch = random_batch(model.window)
+
+    def build(seed: int) -> Any:
+        torch.manual_seed(seed)
+        return cls(22, 6, cls.config_class(), torch.device("cpu"))
+
+    if seeds == 1:
+        model = build(0)
+        batch = random_batch(model.window)
+    else:
+        stack = SeedStack([build(s) for s in range(seeds)])
+        parts = [random_batch(stack.agent.window, seed=s) for s in range(seeds)]
+        fields = {
+            k: torch.stack([getattr(b, k) for b in parts])
+            for k in vars(parts[0])
+            if k != "smoothing_noise"
+        }
+        batch = Batch(**fields, smoothing_noise=torch.randn(seeds, 100, 6))
+        everyone = [True] * seeds
+
+        # the stacked update, called like an agent's
+        model = types.SimpleNamespace(update=lambda b: stack.step(everyone, b))
+
     for _ in range(10):
         model.update(batch)
     n = 2 * ((per_block + 1) // 2)  # even: as many actor steps as the policy delay gives
@@ -199,7 +222,8 @@ def breakdown(agent: str, blocks: int, per_block: int) -> Breakdown:
                 peak=matmul_gflops(1024, 1024, 1024, seconds=0.1),
             )
         )
-    return Breakdown(agent, update_flops(agent) / 1e9, flops / 1e9, measured)
+    name = agent if seeds == 1 else f"{agent}, {seeds} seeds stacked"
+    return Breakdown(name, seeds * update_flops(agent) / 1e9, flops / 1e9, measured)
 
 
 def table(rows: list[Breakdown]) -> str:
@@ -218,20 +242,26 @@ def main() -> None:
     parser.add_argument("--blocks", type=int, default=15, help="measurement blocks per agent")
     parser.add_argument("--updates", type=int, default=20, help="updates per block and pass")
     parser.add_argument("--agents", default=",".join(AGENTS))
+    parser.add_argument(
+        "--seeds", type=int, default=1, help="break down the stacked update of N seeds"
+    )
     parser.add_argument("--write", action="store_true", help="update benchmarks/RESULTS.md")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     torch.set_flush_denormal(True)
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
     agents = args.agents.split(",")
-    rows = [breakdown(a, args.blocks, args.updates) for a in agents]
+    rows = [breakdown(a, args.blocks, args.updates, args.seeds) for a in agents]
     peaks = [b.peak for r in rows for b in r.blocks]
     # one RESULTS.md section per thread count
     section = "update_anatomy" + ("" if args.threads == 1 else f"_{args.threads}threads")
+    section += "" if args.seeds == 1 else f"_{args.seeds}seeds"
     start, end = f"<!-- {section}:start -->", f"<!-- {section}:end -->"
     command = "python benchmarks/update_anatomy.py " + " ".join(sys.argv[1:])
     text = (
-        f"{start}\n## Where an update's time goes, {args.threads} thread(s)\n\n"
+        f"{start}\n## Where an update's time goes, {args.threads} thread(s)"
+        + ("" if args.seeds == 1 else f", {args.seeds} seeds stacked")
+        + "\n\n"
         f"Command: `{command.replace(' --write', '').strip()}`. Machine: {cpu_model()}, "
         f"load average {load} at the start; torch {torch.__version__}, {args.threads} "
         f"thread(s). Each agent: {args.blocks} blocks of {args.updates} plain updates, "
