@@ -55,6 +55,7 @@ from bipedbench.robots.description import (
     PDActuator,
     RobotDescription,
     Sphere,
+    capsule_inertial,
     fuse_locked_bodies,
     quat_from_z_to,
 )
@@ -75,6 +76,11 @@ class PyBulletSettings:
         stale_reads: read poses and contacts as ``stepSimulation`` left them, without a
             forward-kinematics or collision pass of the current state.
         split_friction: floor and robot each get √friction (else floor 1, robot friction).
+        importer_layout: build the multibody with PyBullet's MJCF importer from a model in
+            global coordinates (:func:`build_mjcf_importer_layout`), as pybullet_envs builds
+            Roboschool's walker, else from a URDF with one link per body and its frame at
+            its joint (:func:`build_urdf`).
+        importer_density: the density the importer computes masses from (importer layout).
     """
 
     link_damping: float | None = 0.0
@@ -82,6 +88,8 @@ class PyBulletSettings:
     internal_substeps: bool = False
     stale_reads: bool = False
     split_friction: bool = False
+    importer_layout: bool = False
+    importer_density: float = 1000.0
 
 
 #: The settings presets (``RobotModel.sim_settings`` names one).
@@ -93,6 +101,7 @@ SETTINGS: dict[str, PyBulletSettings] = {
         internal_substeps=True,
         stale_reads=True,
         split_friction=True,
+        importer_layout=True,
     ),
 }
 
@@ -173,6 +182,97 @@ def build_urdf(robot: RobotDescription) -> str:
         )
     lines.append("</robot>")
     return "\n".join(lines)
+
+
+def body_world_frames(robot: RobotDescription) -> dict[str, tuple[np.ndarray, tuple]]:
+    """Each body's frame in the world at reset (q = 0): (position, quaternion)."""
+    frames: dict[str, tuple[np.ndarray, tuple]] = {}
+    for body in robot.bodies:
+        if body.parent is None:
+            frames[body.name] = (np.asarray(body.pos, float), body.quat)
+        else:
+            pos, quat = frames[body.parent]
+            frames[body.name] = (
+                pos + quat_to_matrix(quat) @ np.asarray(body.pos, float),
+                quat_multiply(quat, body.quat),
+            )
+    return frames
+
+
+def _num(values) -> str:
+    return " ".join(f"{float(v):.9g}" for v in values)
+
+
+def build_mjcf_importer_layout(robot: RobotDescription, density: float) -> str:
+    """MJCF text of ``robot`` in the form of Roboschool's ``walker2d.xml`` (global
+    coordinates, capsules by ``fromto``, inertia from the geoms at ``density``), so that
+    PyBullet's MJCF importer builds the multibody exactly as it builds pybullet_envs'
+    walker: its massless hinge links, float32 numbers, inertia rule, friction and margins.
+    Needs bodies without rotations and one capsule each."""
+    frames = body_world_frames(robot)
+    if any(tuple(q) != (1.0, 0.0, 0.0, 0.0) for _, q in frames.values()):
+        raise ValueError("the importer layout needs bodies without rotations")
+    x_name, z_name, pitch_name = robot.planar_joint_names
+    root = robot.root
+    hinge = frames[root.name][0] + np.asarray(robot.planar_anchor, float)
+    children: dict[str | None, list] = {}
+    for body in robot.bodies:
+        children.setdefault(body.parent, []).append(body)
+    friction = float(np.sqrt(robot.friction))  # the floor gets the other √ (split friction)
+
+    def geom(body) -> str:
+        (g,) = body.geoms
+        if not isinstance(g, Capsule):
+            raise ValueError("the importer layout needs one capsule per body")
+        pos = frames[body.name][0]
+        ends = [*(pos + np.asarray(g.start, float)), *(pos + np.asarray(g.end, float))]
+        return (
+            f'<geom fromto="{_num(ends)}" name={quoteattr(body.name + "_geom")} '
+            f'size="{g.radius:.9g}" type="capsule"/>'
+        )
+
+    def emit(body, indent: str) -> list[str]:
+        lines = [f"{indent}<body name={quoteattr(body.name)}>"]
+        if body.parent is None:
+            slide = 'armature="0" damping="0" limited="false" stiffness="0"'
+            lines += [
+                f'{indent}  <joint {slide} axis="1 0 0" name={quoteattr(x_name)} '
+                f'pos="{_num(hinge)}" type="slide"/>',
+                f'{indent}  <joint {slide} axis="0 0 1" name={quoteattr(z_name)} '
+                f'pos="{_num(hinge)}" ref="{float(root.pos[2]):.9g}" type="slide"/>',
+                f'{indent}  <joint {slide} axis="0 1 0" name={quoteattr(pitch_name)} '
+                f'pos="{_num(hinge)}" type="hinge"/>',
+            ]
+        else:
+            j = body.joint
+            if j is None:
+                raise ValueError("the importer layout needs a hinge on every body but the root")
+            lo, hi = (round(float(np.degrees(v)), 6) for v in j.range)
+            lines.append(
+                f'{indent}  <joint axis="{_num(j.axis)}" name={quoteattr(j.name)} '
+                f'pos="{_num(frames[body.name][0])}" range="{lo:.9g} {hi:.9g}" type="hinge"/>'
+            )
+        lines.append(f"{indent}  {geom(body)}")
+        for child in children.get(body.name, []):
+            lines += emit(child, indent + "  ")
+        lines.append(f"{indent}</body>")
+        return lines
+
+    return "\n".join(
+        [
+            f'<mujoco model="{robot.name}">',
+            '  <compiler angle="degree" coordinate="global" inertiafromgeom="true"/>',
+            "  <default>",
+            '    <joint armature="0" damping="0" limited="true"/>',
+            f'    <geom conaffinity="0" condim="3" contype="1" density="{density:.9g}" '
+            f'friction="{friction:.9g} .1 .1"/>',
+            "  </default>",
+            "  <worldbody>",
+            *emit(root, "    "),
+            "  </worldbody>",
+            "</mujoco>",
+        ]
+    )
 
 
 def _max_effort(robot: RobotDescription, joint: str) -> float:
@@ -295,18 +395,37 @@ class PyBulletBackend:
             )
         self._fused = fuse_locked_bodies(robot)
         sim_robot = self._fused.robot
+        # Each body's frame in its PyBullet link's frame (the importer layout puts every
+        # link frame at the world origin at reset).
+        self._frame_offset = {b.name: np.zeros(3) for b in sim_robot.bodies}
         with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / f"{robot.name}.urdf"
-            path.write_text(build_urdf(sim_robot))
-            self._body = p.loadURDF(str(path), useFixedBase=True, flags=flags)
+            if config.importer_layout:
+                if len(sim_robot.bodies) != len(robot.bodies) or robot.self_collision:
+                    raise ValueError(
+                        "the importer layout needs a model without locked bodies or self collision"
+                    )
+                path = Path(tmp) / f"{robot.name}.xml"
+                path.write_text(build_mjcf_importer_layout(sim_robot, config.importer_density))
+                # pybullet_envs' flags (self collision stays off without URDF_USE_SELF_COLLISION)
+                (self._body,) = p.loadMJCF(
+                    str(path), flags=pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
+                )
+                frames = body_world_frames(sim_robot)
+                self._frame_offset = {name: frame[0] for name, frame in frames.items()}
+            else:
+                path = Path(tmp) / f"{robot.name}.urdf"
+                path.write_text(build_urdf(sim_robot))
+                self._body = p.loadURDF(str(path), useFixedBase=True, flags=flags)
 
         joint_index: dict[str, int] = {}
         self._link_index: dict[str, int] = {}
+        self._movable = []
         for i in range(p.getNumJoints(self._body)):
             info = p.getJointInfo(self._body, i)
             joint_index[info[1].decode()] = i
             self._link_index[info[12].decode()] = i
-        self._movable = [i for n, i in joint_index.items() if not n.endswith("_fixed")]
+            if info[2] != pybullet.JOINT_FIXED:
+                self._movable.append(i)
         # Disable PyBullet's default velocity motors, so joints move freely under torque.
         p.setJointMotorControlArray(
             self._body, self._movable, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(self._movable)
@@ -317,9 +436,13 @@ class PyBulletBackend:
             else {"linearDamping": config.link_damping, "angularDamping": config.link_damping}
         )
         for link in self._link_index.values():
-            p.changeDynamics(
-                self._body, link, lateralFriction=robot_friction, restitution=0.0, **damping
-            )
+            # The importer layout has its friction from the MJCF (a float32, as the importer
+            # reads it); its massless hinge links keep PyBullet's defaults, as there.
+            friction = {} if config.importer_layout else {"lateralFriction": robot_friction}
+            p.changeDynamics(self._body, link, restitution=0.0, **friction, **damping)
+        self._joint_index = joint_index
+        if config.importer_layout:
+            self._importer_fixups(sim_robot, config.importer_density)
         self._joints = [joint_index[j] for j in robot.sagittal_joints]
         self._torso = self._link_index[sim_robot.root.name]
         self._feet = [self._link_index[f] for f in sim_robot.feet]
@@ -331,9 +454,13 @@ class PyBulletBackend:
         self._site_rows = [
             (None, np.asarray(site.pos, float))
             if site.body is None
-            else (self._site_links.index(self._link_index[site.body]), np.asarray(site.pos, float))
+            else (
+                self._site_links.index(self._link_index[site.body]),
+                self._frame_offset[site.body] + np.asarray(site.pos, float),
+            )
             for site in sim_robot.sites
         ]
+        self._torso_offset = self._frame_offset[sim_robot.root.name]
 
         self._is_pd = isinstance(robot.actuators[0], PDActuator)
         if self._is_pd:
@@ -347,6 +474,27 @@ class PyBulletBackend:
         self._steps = 0
         self._push: np.ndarray | None = None
         self._initial_state = p.saveState()
+
+    def _importer_fixups(self, robot: RobotDescription, density: float) -> None:
+        """What the importer does not take from the MJCF: joint damping (v1 has none), and
+        masses other than the solid capsule's at ``density`` (a mass perturbation: the
+        importer's mass and inertia are scaled by the description's factor)."""
+        p = self._p
+        for body in robot.bodies:
+            if body.joint is not None and body.joint.damping:
+                joint = self._joint_index[body.joint.name]
+                p.changeDynamics(self._body, joint, jointDamping=body.joint.damping)
+            (g,) = body.geoms
+            scale = body.inertial.mass / capsule_inertial(g.radius, g.start, g.end, density).mass
+            if scale != 1.0:
+                link = self._link_index[body.name]
+                mass, _, inertia = p.getDynamicsInfo(self._body, link)[:3]
+                p.changeDynamics(
+                    self._body,
+                    link,
+                    mass=mass * scale,
+                    localInertiaDiagonal=[v * scale for v in inertia],
+                )
 
     # --- stepping ----------------------------------------------------------------
 
@@ -438,6 +586,9 @@ class PyBulletBackend:
             link[6],
             link[7],
         )
+        x, y, z, w = frame_quat
+        if self._torso_offset.any():  # the torso's own frame, away from its link's
+            frame_pos = np.asarray(frame_pos) + quat_to_matrix((w, x, y, z)) @ self._torso_offset
         # PyBullet gives the velocity of the link's centre of mass; move it to the frame:
         # v_frame = v_com + ω × (p_frame − p_com), written out (np.cross is slow on 3-vectors).
         rx, ry, rz = frame_pos[0] - cx, frame_pos[1] - cy, frame_pos[2] - cz
@@ -452,7 +603,6 @@ class PyBulletBackend:
                 for link_a, link_b in ((c[3], c[4]), (c[4], c[3])):
                     if link_a in self._feet and link_b != link_a:
                         other[self._feet.index(link_a)] = True
-        x, y, z, w = frame_quat
         return BipedState(
             time=self._steps * self.robot.control_dt,
             torso_pos=np.array(frame_pos),
@@ -510,7 +660,8 @@ class PyBulletBackend:
         for name in {self._fused.group[b.name] for b in self.robot.bodies}:
             s = self._p.getLinkState(self._body, self._link_index[name], computeForwardKinematics=1)
             x, y, z, w = s[5]
-            links[name] = (np.array(s[4]), np.array([w, x, y, z]))
+            quat = np.array([w, x, y, z])
+            links[name] = (np.array(s[4]) + quat_to_matrix(quat) @ self._frame_offset[name], quat)
         out = {}
         for body in self.robot.bodies:
             pos, quat = links[self._fused.group[body.name]]
@@ -569,12 +720,15 @@ class PyBulletBackend:
                 principal_inertia=np.sort(np.array(dynamics[2])),
             )
             x, y, z, w = state[5]
-            frames[body.name] = (np.array(state[4]), np.array([w, x, y, z]))
+            quat = np.array([w, x, y, z])
+            frame = np.array(state[4]) + quat_to_matrix(quat) @ self._frame_offset[body.name]
+            frames[body.name] = (frame, quat)
             if body.joint is not None:
-                info = p.getJointInfo(self._body, link)
+                # The joint sits at the origin of the body's frame (with the importer
+                # layout it moves a massless link of its own, not the body's link).
+                info = p.getJointInfo(self._body, self._joint_index[body.joint.name])
                 ranges[body.joint.name] = (float(info[8]), float(info[9]))
-                # The joint sits at the origin of its child link's frame.
-                anchors[body.joint.name] = np.array(state[4])
+                anchors[body.joint.name] = frame
         p.restoreState(saved)
         p.removeState(saved)
         figures = ModelFigures(bodies=bodies, joint_ranges=ranges, joint_anchors=anchors)

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from bipedbench.backends import make_backend
+from bipedbench.backends.pybullet_backend import SETTINGS as PYBULLET_SETTINGS
 from bipedbench.robots.description import capsule_inertial
 from bipedbench.robots.registry import ROBOTS
 from tests.conftest import BACKEND_NAMES
@@ -50,19 +51,23 @@ def figures():
 def test_backends_agree_on_model_figures(figures, name):
     mj, pb = figures[name, "mujoco"], figures[name, "pybullet"]
     desc = model(name).description
+    # With the importer layout (Walker2d v1) PyBullet's MJCF importer reads the numbers in
+    # float32, as for pybullet_envs' walker: relative differences up to ~1e-7.
+    float32 = PYBULLET_SETTINGS[model(name).sim_settings].importer_layout
+    rel, angle = (1e-6, 1e-6) if float32 else (1e-9, 1e-9)
     assert mj.total_mass == pytest.approx(desc.total_mass(), rel=1e-9)
-    assert pb.total_mass == pytest.approx(desc.total_mass(), rel=1e-9)
+    assert pb.total_mass == pytest.approx(desc.total_mass(), rel=rel)
     assert mj.bodies.keys() == pb.bodies.keys() == {b.name for b in desc.bodies}
     for name in mj.bodies:
         a, b = mj.bodies[name], pb.bodies[name]
-        assert a.mass == pytest.approx(b.mass, rel=1e-9), name
+        assert a.mass == pytest.approx(b.mass, rel=rel), name
         np.testing.assert_allclose(a.com, b.com, atol=1e-6, err_msg=name)
         np.testing.assert_allclose(
             a.principal_inertia, b.principal_inertia, rtol=1e-5, atol=1e-9, err_msg=name
         )
     assert mj.joint_ranges.keys() == pb.joint_ranges.keys()
     for name, (lo, hi) in mj.joint_ranges.items():
-        assert pb.joint_ranges[name] == pytest.approx((lo, hi), abs=1e-9), name
+        assert pb.joint_ranges[name] == pytest.approx((lo, hi), abs=angle), name
         assert desc.joint(name).range == pytest.approx((lo, hi), abs=1e-9), name
         np.testing.assert_allclose(
             mj.joint_anchors[name], pb.joint_anchors[name], atol=1e-6, err_msg=name
