@@ -10,9 +10,10 @@ the current state.
 
 Simulator settings (not robot figures): implicit-in-velocity integration
 (``implicitfast``), MuJoCo's default soft contacts and joint limits, condim 3. The
-``"roboschool"`` settings preset is the same model: what it changes on PyBullet (link
-damping, contact ERP, internal substeps, stale reads) has no MuJoCo counterpart, so a
-Roboschool-parity env on MuJoCo differs from Roboschool by the simulator alone.
+``"roboschool"`` and ``"roboschool-mjcf"`` settings presets are the same model: what they
+change on PyBullet (link damping, contact ERP, internal substeps, stale reads, the robot
+built by PyBullet's MJCF importer) has no MuJoCo counterpart, so a Roboschool-parity env on
+MuJoCo differs from Roboschool by the simulator alone.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ from bipedbench.robots.description import (
 
 FLOOR = "floor"
 #: Settings presets this backend accepts (both build the same model, see above).
-SETTINGS = ("bipedbench", "roboschool")
+SETTINGS = ("bipedbench", "roboschool", "roboschool-mjcf")
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 
 

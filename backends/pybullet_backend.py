@@ -101,6 +101,15 @@ SETTINGS: dict[str, PyBulletSettings] = {
         internal_substeps=True,
         stale_reads=True,
         split_friction=True,
+    ),
+    # Walker2d v2: as "roboschool", and the robot built by PyBullet's MJCF importer, as
+    # pybullet_envs builds it (bit-identical simulations).
+    "roboschool-mjcf": PyBulletSettings(
+        link_damping=None,
+        contact_erp=0.9,
+        internal_substeps=True,
+        stale_reads=True,
+        split_friction=True,
         importer_layout=True,
     ),
 }

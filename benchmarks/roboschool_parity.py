@@ -1,6 +1,6 @@
-"""Live parity of ``bipedbench/Walker2d-pybullet-v1`` with Roboschool's walker.
+"""Live parity of ``bipedbench/Walker2d-pybullet-v2`` with Roboschool's walker.
 
-Runs pybullet_envs' ``Walker2DBulletEnv-v0`` and ``bipedbench/Walker2d-pybullet-v1`` with
+Runs pybullet_envs' ``Walker2DBulletEnv-v0`` and ``bipedbench/Walker2d-pybullet-v2`` with
 ``joint_ranges="roboschool"`` side by side in one process: paired episodes (bipedbench
 starts from the joint angles Roboschool's seeded reset drew, and both get the same
 actions) for open-loop policies, then independent episodes of the random and zero
@@ -35,7 +35,7 @@ from bipedbench.rewards.default import DEFAULT_TERMS
 from bipedbench.robots.walker2d import STOCK_SIGNS
 
 ROBOSCHOOL_ID = "Walker2DBulletEnv-v0"
-BIPEDBENCH_ID = "bipedbench/Walker2d-pybullet-v1"
+BIPEDBENCH_ID = "bipedbench/Walker2d-pybullet-v2"
 MAX_STEPS = 1000
 TOLERANCE = 0.1  # |paired return difference| (issue 13)
 DT = 0.0165
@@ -100,6 +100,8 @@ class Episode:
     terms: np.ndarray = field(default_factory=lambda: np.zeros(len(DEFAULT_TERMS)))
     abs_speed_sum: np.ndarray = field(default_factory=lambda: np.zeros(6))
     max_obs_diff: float = 0.0
+    max_joint_diff: float = 0.0
+    """Largest |Δ| of the six joint angles and speeds, as the two simulators hold them."""
 
     @property
     def total(self) -> float:
@@ -143,9 +145,18 @@ def paired_episode(rs, env: gymnasium.Env, policy: Policy, seed: int) -> tuple[E
             ours.length += 1
         if not (done_rs or done_bb):
             ours.max_obs_diff = max(ours.max_obs_diff, float(np.abs(obs - rs_obs).max()))
+            ours.max_joint_diff = max(ours.max_joint_diff, _joint_diff(rs, env))
         if done_rs and done_bb:
             break
     return ours, theirs
+
+
+def _joint_diff(rs, env: gymnasium.Env) -> float:
+    """Max |Δ| of joint angles and speeds read from the two simulators (knee sign undone)."""
+    theirs = np.array([j.get_state() for j in rs.robot.ordered_joints]) * SIGNS[:, None]
+    state = env.unwrapped.state
+    ours = np.stack([state.joint_pos, state.joint_vel], axis=1)
+    return float(np.abs(theirs - ours).max())
 
 
 def own_episode(env, policy: Policy, seed: int, roboschool: bool) -> Episode:
@@ -181,6 +192,7 @@ class PairedRow:
     over_tolerance: int
     max_length_diff: int
     max_obs_diff: float
+    max_joint_diff: float
     roboschool: list[Episode]
     bipedbench: list[Episode]
 
@@ -203,6 +215,7 @@ def paired_rows(episodes: dict[str, int], seed: int = 0) -> list[PairedRow]:
                     over_tolerance=int((diffs > TOLERANCE).sum()),
                     max_length_diff=max(abs(a.length - b.length) for a, b in pairs),
                     max_obs_diff=max(a.max_obs_diff for a, _ in pairs),
+                    max_joint_diff=max(a.max_joint_diff for a, _ in pairs),
                     bipedbench=[a for a, _ in pairs],
                     roboschool=[b for _, b in pairs],
                 )
@@ -240,9 +253,10 @@ def report(rows: list[PairedRow], indep: dict[str, tuple[list[Episode], list[Epi
     lines = [
         "| policy | paired episodes | median \\|Δ return\\| | mean \\|Δ return\\| "
         "| max \\|Δ return\\| | episodes over 0.1 | max Δ length | max \\|Δ obs\\| "
+        "| max \\|Δ joint state\\| "
         "| Roboschool: length, return (alive / progress / electricity / limits) "
-        "| bipedbench v1: length, return (terms) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| bipedbench v2: length, return (terms) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         rs_len = np.mean([e.length for e in r.roboschool])
@@ -252,7 +266,7 @@ def report(rows: list[PairedRow], indep: dict[str, tuple[list[Episode], list[Epi
         lines.append(
             f"| {r.policy} | {r.episodes} | {r.median_return_diff:.4f} | {r.mean_return_diff:.4f} "
             f"| {r.max_return_diff:.4f} | {r.over_tolerance} | {r.max_length_diff} "
-            f"| {r.max_obs_diff:.2g} "
+            f"| {r.max_obs_diff:.2g} | {r.max_joint_diff:.2g} "
             f"| {rs_len:.1f}, {rs_ret:.2f} ({_fmt_terms(r.roboschool)}) "
             f"| {bb_len:.1f}, {bb_ret:.2f} ({_fmt_terms(r.bipedbench)}) |"
         )
@@ -260,8 +274,8 @@ def report(rows: list[PairedRow], indep: dict[str, tuple[list[Episode], list[Epi
         "",
         "Independent seeds (each env's own seeded resets 0…n−1; mean ± standard error):",
         "",
-        "| policy | episodes per env | Roboschool return | bipedbench v1 return "
-        "| difference / its SE | mean \\|q̇\\| hip / knee / ankle (rad/s), Roboschool vs v1 |",
+        "| policy | episodes per env | Roboschool return | bipedbench v2 return "
+        "| difference / its SE | mean \\|q̇\\| hip / knee / ankle (rad/s), Roboschool vs v2 |",
         "|---|---|---|---|---|---|",
     ]
     for name, (theirs, ours) in indep.items():
@@ -280,6 +294,26 @@ def report(rows: list[PairedRow], indep: dict[str, tuple[list[Episode], list[Epi
             f"| {z:+.2f} | {speeds} |"
         )
     return "\n".join(lines)
+
+
+def _paired_summary(rows: list[PairedRow]) -> str:
+    """What the paired table says, counted from it."""
+    pairs = [(o, t) for r in rows for o, t in zip(r.bipedbench, r.roboschool, strict=True)]
+    same_length = sum(o.length == t.length for o, t in pairs)
+    joints = max(r.max_joint_diff for r in rows)
+    worst = max(r.max_return_diff for r in rows)
+    obs = max(r.max_obs_diff for r in rows)
+    identical = (
+        "the two simulations are identical to the last bit"
+        if joints == 0.0
+        else f"the joint states differ by up to {joints:.2g}"
+    )
+    return (
+        f"Over {len(pairs)} paired episodes {identical} (joint angles and speeds, every "
+        f"step); {same_length} have the same length; the largest \\|Δ return\\| is "
+        f"{worst:.2g} and the largest \\|Δ obs\\| {obs:.2g}: rewards and observations are "
+        "computed from the same state by different code, which rounds differently."
+    )
 
 
 START = "<!-- roboschool_parity:start -->"
@@ -308,7 +342,7 @@ def main() -> None:
         from results_file import update_results
 
         section = (
-            f"{START}\n## Roboschool parity: Walker2d-pybullet-v1 vs pybullet_envs' "
+            f"{START}\n## Roboschool parity: Walker2d-pybullet-v2 vs pybullet_envs' "
             f"{ROBOSCHOOL_ID}\n\n"
             f"Command: `python benchmarks/roboschool_parity.py --paired {args.paired} "
             f"--independent {args.independent} --write`. {BIPEDBENCH_ID} with "
@@ -321,14 +355,8 @@ def main() -> None:
             "anti-phase at 1 Hz, amplitude 0.6. Target (issue 13): \\|Δ return\\| ≤ 0.1 per "
             "policy; independent means within one standard error.\n\n"
             f"{table}\n\n"
-            "Most paired episodes agree to within 1e-4 (the median); the few that drift apart "
-            "do so at a foot–floor contact. Before the first contact the two differ by about "
-            "1e-8–1e-7 rad in joint angles and 1e-6 rad/s in joint speeds (the models are "
-            "built from different numbers: PyBullet's MJCF importer parses walker2d.xml in "
-            "float32, e.g. the thigh's centre of mass sits at 0.824999988 m), and PyBullet's "
-            "5-iteration contact solver can amplify such differences into a different landing. "
-            "The independent-seed means, which is what a learning curve averages over, agree "
-            "within their standard errors.\n"
+            f"{_paired_summary(rows)} The independent-seed means (each env's own resets) "
+            "are two samples of the same distribution and differ by their sampling error.\n"
             f"{END}"
         )
         print(f"wrote {update_results(section, START, END)}")

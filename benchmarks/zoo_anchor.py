@@ -5,12 +5,12 @@ steps, its benchmark table). This script trains SB3's TD3 with the zoo's hyper-p
 for that env (``hyperparams/td3.yml``: TimeFeatureWrapper, γ 0.98, buffer 200,000, 10,000
 learning starts, N(0, 0.1) action noise, train at each episode end with as many gradient
 steps as the episode had, lr 1e-3, 400-300 nets; SB3's default batch of 256) on
-bipedbench's Roboschool-parity walker, ``bipedbench/Walker2d-pybullet-v1`` with
+bipedbench's Roboschool-parity walker, ``bipedbench/Walker2d-pybullet-v2`` (``--version``) with
 ``joint_ranges="roboschool"``, and evaluates it every 5,000 steps on 10 deterministic
 episodes of the env's reward (r^d), writing ``evaluations.csv`` like a bipedbench run::
 
     pip install -e '.[bench]'
-    python benchmarks/zoo_anchor.py --steps 300000 --out runs/zoo-td3-v1rs-s0
+    python benchmarks/zoo_anchor.py --steps 300000 --version v1 --out runs/zoo-td3-v1rs-s0
 
 Compare with bipedbench's own TD3 on the same env and budget::
 
@@ -33,7 +33,7 @@ import torch
 
 import bipedbench  # noqa: F401  (registers the envs)
 
-ENV_ID = "bipedbench/Walker2d-pybullet-v1"
+ENV_ID = "bipedbench/Walker2d-pybullet-{version}"
 ENV_KWARGS = {"joint_ranges": "roboschool"}
 
 
@@ -59,10 +59,10 @@ def zoo_td3(env: gym.Env, seed: int):
     )
 
 
-def make(seed: int) -> gym.Env:
+def make(seed: int, version: str) -> gym.Env:
     from sb3_contrib.common.wrappers import TimeFeatureWrapper
 
-    env = TimeFeatureWrapper(gym.make(ENV_ID, **ENV_KWARGS))
+    env = TimeFeatureWrapper(gym.make(ENV_ID.format(version=version), **ENV_KWARGS))
     env.reset(seed=seed)
     return env
 
@@ -88,13 +88,16 @@ def main() -> None:
     parser.add_argument("--eval-every", type=int, default=5_000)
     parser.add_argument("--eval-episodes", type=int, default=10)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument(
+        "--version", default="v2", help="Walker2d env version (the RESULTS.md anchor: v1)."
+    )
     parser.add_argument("--out", type=Path, required=True, help="New output directory.")
     args = parser.parse_args()
     from stable_baselines3.common.callbacks import BaseCallback
 
     torch.set_num_threads(args.threads)
     args.out.mkdir(parents=True, exist_ok=False)
-    env, eval_env = make(args.seed), make(args.seed + 10_000)
+    env, eval_env = make(args.seed, args.version), make(args.seed + 10_000, args.version)
     model = zoo_td3(env, args.seed)
     log = (args.out / "evaluations.csv").open("w", newline="")
     writer = csv.writer(log)

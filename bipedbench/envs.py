@@ -1,6 +1,6 @@
 """Gymnasium environments: one env class for every robot × backend.
 
-Ids: ``bipedbench/<Robot>-<backend>-<version>`` (e.g. ``bipedbench/Walker2d-mujoco-v1``),
+Ids: ``bipedbench/<Robot>-<backend>-<version>`` (e.g. ``bipedbench/Walker2d-mujoco-v2``),
 registered on ``import bipedbench``, one per robot × backend × released version. An id
 never changes behaviour in place: any change of observation, reward, dynamics or
 termination gets a new version, and the old one stays registered.
@@ -202,8 +202,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       the PD's kd implicitly (``implicitfast``), PyBullet explicitly; contacts and limits
       differ as for every robot (above). No armature on either backend.
 
-    ## Walker2d v1: Roboschool's walker
-    ``bipedbench/Walker2d-{pybullet,mujoco}-v1`` reproduce pybullet_envs'
+    ## Walker2d v2 (and v1): Roboschool's walker
+    ``bipedbench/Walker2d-{pybullet,mujoco}-v2`` reproduce pybullet_envs'
     ``Walker2DBulletEnv-v0`` (pybullet 3.2.7): the inertias PyBullet's MJCF importer gives
     walker2d.xml's capsules (the box inertia of each capsule's bounding box grown by 0.04 m
     per side; pitch inertias torso / thigh / shank / foot 0.1126 / 0.1452 / 0.1069 /
@@ -215,24 +215,30 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     settings: link damping 0.04 (PyBullet's default), contact ERP 0.9, one
     ``stepSimulation`` of 4 internal substeps per control step with the torques set once,
     and the torso pose, part positions and contacts read as that call leaves them (one
-    substep stale). With ``joint_ranges="roboschool"`` it is the stock model, and
-    ``benchmarks/roboschool_parity.py`` runs both side by side (``benchmarks/RESULTS.md``).
+    substep stale); v2 has PyBullet build the robot with its own MJCF importer, from a
+    model written like walker2d.xml (global coordinates, inertia from the geoms), as
+    pybullet_envs does (``"roboschool-mjcf"`` settings). With ``joint_ranges="roboschool"``
+    it is the stock model, and ``benchmarks/roboschool_parity.py`` runs both side by side:
+    the two simulations are identical to the last bit (``benchmarks/RESULTS.md``).
 
     Known differences from pybullet_envs' walker:
     - ``electricity`` uses the action clipped to [−1, 1]; Roboschool uses the raw action
       (they differ only for out-of-range actions, which both clip before applying).
-    - bipedbench computes in float64 (Roboschool: joint terms in float32) and builds the
-      model from exact numbers (the importer parses the MJCF in float32). Paired episodes
-      (same start angles, same actions) agree to < 1e-4 in return in most episodes; a few
-      drift apart after a foot–floor contact. Independent-seed means agree within their
-      standard errors.
+    - bipedbench computes rewards and observations in float64 (Roboschool: joint terms in
+      float32): from the same simulator state they differ by rounding (≤ ~1e-6).
+    - v1 builds PyBullet's robot from a URDF with exact numbers (the importer parses the
+      MJCF in float32 and lays the links out differently): its paired episodes agree with
+      Roboschool's to < 1e-4 in most episodes, a few drift apart after a foot–floor
+      contact; independent-seed means agree within their standard errors. v2 removes that.
     - Roboschool's first episode after loading reads the link poses from before its reset
       (its first progress term is off); bipedbench has no such first-episode effect.
-    - On MuJoCo, v1 is the same model (figures, hinge, gravity, friction, potential, late
+    - On MuJoCo, v1 and v2 are the same model (figures, hinge, gravity, friction, potential, late
       contacts), but MuJoCo's contacts, limits and integrator are its own, so its scores
       are not comparable with PyBullet's; there is no link damping and no stale read.
 
     ## Version history
+    - v2 (Walker2d only): v1 with PyBullet's robot built by PyBullet's MJCF importer
+      (bit-identical to pybullet_envs' walker); MuJoCo unchanged.
     - v1 (Walker2d only): Roboschool's walker as above; ``joint_ranges`` kwarg.
     - v0: first release (paper's joint ranges, current-step contacts, electricity on the
       clipped action, exact capsule inertias, joint damping 0.1 and armature 0.01, the
@@ -445,7 +451,7 @@ def make(
     (``gym.make(id, reward="paper")``; the env's ``info`` terms stay r^d).
 
     ``registered`` is the id's (robot, backend, version): kwargs that contradict it
-    (``gym.make("bipedbench/Walker2d-mujoco-v1", robot="atlas")``) are an error."""
+    (``gym.make("bipedbench/Walker2d-mujoco-v2", robot="atlas")``) are an error."""
     if registered is not None:
         given = {"robot": robot, "backend": backend, "version": version}
         for (name, value), fixed in zip(given.items(), registered, strict=True):

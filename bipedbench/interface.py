@@ -106,7 +106,8 @@ class Backend(Protocol):
     The action given to :meth:`step` is already validated and clipped to [-1, 1] by
     core; the backend turns it into torques with the robot's actuators (torque or PD).
     ``settings`` names the simulator settings preset it was built with
-    (``bipedbench.robots.registry.SIM_SETTINGS``: "bipedbench" or "roboschool").
+    (``bipedbench.robots.model.SIM_SETTINGS``: "bipedbench", "roboschool" or
+    "roboschool-mjcf").
     """
 
     name: ClassVar[str]

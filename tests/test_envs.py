@@ -209,10 +209,10 @@ def test_blown_up_pybullet_simulation_terminates_without_nan(make_env):
 @pytest.mark.parametrize("env_id", WALKER_IDS)
 def test_feet_contacts_follow_the_feet(make_env, env_id):
     """The Walker2d starts with its feet 4 cm up, lands on both, and reports it: v0 in the
-    observation of the same step, v1 (Roboschool's order) in the next step's."""
+    observation of the same step, v1 and v2 (Roboschool's order) in the next step's."""
     env = make_env(env_id)
     late = env.unwrapped.task.config.contacts_observed_late
-    assert late == env_id.endswith("-v1")
+    assert late == (not env_id.endswith("-v0"))
     obs, info = env.reset(seed=0)
     assert not info["foot_contacts"].any() and (obs[20:22] == 0).all()
     landed = np.zeros(2, dtype=bool)

@@ -21,7 +21,11 @@ from bipedbench.robots.walker2d import HINGE, ROBOSCHOOL_PARTS
 from tests.conftest import BACKEND_NAMES
 
 V1 = {b: f"bipedbench/Walker2d-{b}-v1" for b in BACKEND_NAMES}
+V2 = {b: f"bipedbench/Walker2d-{b}-v2" for b in BACKEND_NAMES}
 GOLDEN = Path(__file__).with_name("data") / "v0_golden.npz"
+#: v1 trajectories recorded before v2 existed (the same seeds and actions as GOLDEN; keys
+#: ``Walker2d-<backend>-v1[-roboschool]/obs|rew``).
+GOLDEN_V1 = Path(__file__).with_name("data") / "v1_golden.npz"
 
 
 def v1_model(joint_ranges: str = "paper"):
@@ -155,8 +159,8 @@ def test_env_kwargs_and_reset_options_are_checked():
     env.close()
 
 
-def test_latest_walker2d_is_v1_and_atlas_stays_v0():
-    assert bipedbench.env_id("walker2d", "pybullet") == V1["pybullet"]
+def test_latest_walker2d_is_v2_and_atlas_stays_v0():
+    assert bipedbench.env_id("walker2d", "pybullet") == V2["pybullet"]
     assert bipedbench.env_id("atlas", "pybullet") == "bipedbench/Atlas-pybullet-v0"
     assert "bipedbench/Walker2d-pybullet-v0" in bipedbench.registered_env_ids()
 
@@ -180,6 +184,26 @@ def test_v0_ids_behave_exactly_as_before_v1(env_id):
     np.testing.assert_allclose(np.array(rewards), data[f"{name}/rew"], rtol=0, atol=1e-5)
 
 
+@pytest.mark.parametrize("key", sorted(k for k in np.load(GOLDEN_V1) if k.endswith("/obs")))
+def test_v1_ids_behave_exactly_as_before_v2(key):
+    """v2 changed how PyBullet builds the walker; v1 stays as it was, bit for bit."""
+    data = np.load(GOLDEN_V1)
+    name = key.removesuffix("/obs")
+    ranges = "roboschool" if name.endswith("-roboschool") else "paper"
+    env = gym.make(f"bipedbench/{name.removesuffix('-roboschool')}", joint_ranges=ranges)
+    obs, _ = env.reset(seed=5)
+    observations, rewards = [obs], []
+    for a in data["actions"]:
+        obs, r, term, trunc, _ = env.step(a)
+        observations.append(obs)
+        rewards.append(r)
+        if term or trunc:
+            observations.append(env.reset(seed=len(rewards))[0])
+    env.close()
+    np.testing.assert_array_equal(np.array(observations), data[f"{name}/obs"])
+    np.testing.assert_array_equal(np.array(rewards), data[f"{name}/rew"])
+
+
 def test_run_records_the_env_version_and_kwargs(tmp_path):
     from typer.testing import CliRunner
 
@@ -193,16 +217,16 @@ def test_run_records_the_env_version_and_kwargs(tmp_path):
     result = CliRunner().invoke(app, [*args, "--out", str(out)])
     assert result.exit_code == 0, result.output
     config = json.loads((out / "config.json").read_text())
-    assert config["gym_id"] == V1["mujoco"]
-    assert config["run"]["env"]["version"] == "v1"
+    assert config["gym_id"] == V2["mujoco"]
+    assert config["run"]["env"]["version"] == "v2"
     assert config["run"]["env"]["env_kwargs"] == {"joint_ranges": "roboschool"}
     result = CliRunner().invoke(app, ["eval", str(out), "--backend", "pybullet", "--episodes", "1"])
-    assert result.exit_code == 0 and V1["pybullet"] in result.output, result.output
+    assert result.exit_code == 0 and V2["pybullet"] in result.output, result.output
     # A config.json written before env versions existed names no version: that was v0.
     del config["run"]["env"]["version"], config["run"]["env"]["env_kwargs"]
     (out / "config.json").write_text(json.dumps(config))
-    with pytest.raises(ValueError, match=r"run.env names .*-v0, but the run trained on .*-v1"):
-        read_run_config(out)  # (this one did train on v1: an edited config is refused)
+    with pytest.raises(ValueError, match=r"run.env names .*-v0, but the run trained on .*-v2"):
+        read_run_config(out)  # (this one did train on v2: an edited config is refused)
     config["gym_id"] = "bipedbench/Walker2d-mujoco-v0"
     (out / "config.json").write_text(json.dumps(config))
     assert read_run_config(out).env.version == "v0"
@@ -237,14 +261,15 @@ def _roboschool_missing() -> str | None:
 )
 def test_paired_episodes_match_roboschools_walker():
     """Same start angles, same actions: bipedbench v1 (joint_ranges="roboschool") and
-    pybullet_envs' Walker2DBulletEnv-v0 agree per episode (benchmarks/roboschool_parity.py
-    runs the full table)."""
+    pybullet_envs' Walker2DBulletEnv-v0 simulate the same thing to the last bit (joint
+    angles and speeds at every step), and their rewards agree to rounding
+    (benchmarks/roboschool_parity.py runs the full table)."""
     parity = _parity_module()
-    rows = parity.paired_rows({"random": 3, "zero": 2, "const +0.3": 1, "sine": 1})
+    rows = parity.paired_rows({"random": 3, "zero": 2, "const +0.3": 2, "const +1": 1, "sine": 1})
     for row in rows:
+        assert row.max_joint_diff == 0.0, (row.policy, row.max_joint_diff)
         assert row.max_length_diff == 0, row.policy
-        assert row.max_return_diff <= 0.1, (row.policy, row.max_return_diff)
+        assert row.max_return_diff <= 1e-4, (row.policy, row.max_return_diff)
         for theirs, ours in zip(row.roboschool, row.bipedbench, strict=True):
             # every term, not only the total
-            np.testing.assert_allclose(ours.terms, theirs.terms, atol=0.1, err_msg=row.policy)
-    assert rows[0].max_return_diff < 0.01, "random actions: paired episodes agree to 0.01"
+            np.testing.assert_allclose(ours.terms, theirs.terms, atol=1e-4, err_msg=row.policy)

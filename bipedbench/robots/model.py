@@ -8,7 +8,7 @@ from bipedbench.robots.description import RobotDescription
 from bipedbench.task import WalkTaskConfig
 
 #: Simulator settings presets every backend knows (see each backend's docstring).
-SIM_SETTINGS: tuple[str, ...] = ("bipedbench", "roboschool")
+SIM_SETTINGS: tuple[str, ...] = ("bipedbench", "roboschool", "roboschool-mjcf")
 
 
 @dataclass(frozen=True)
@@ -19,8 +19,9 @@ class RobotModel:
         description: bodies, joints, actuators, feet, sites.
         task: alive threshold, reset pose and noise, reward constants, progress sites.
         sim_settings: the simulator settings preset each backend applies
-            (:data:`SIM_SETTINGS`): ``"bipedbench"``, or ``"roboschool"`` for PyBullet's
-            settings as pybullet_envs sets them.
+            (:data:`SIM_SETTINGS`): ``"bipedbench"``, ``"roboschool"`` for PyBullet's
+            settings as pybullet_envs sets them, or ``"roboschool-mjcf"``: those, and the
+            robot built by PyBullet's MJCF importer (Walker2d v2).
     """
 
     description: RobotDescription

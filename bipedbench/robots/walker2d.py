@@ -1,4 +1,4 @@
-"""Walker2d: Roboschool's planar walker. Two versions (env ids ``…-v0``, ``…-v1``).
+"""Walker2d: Roboschool's planar walker. Three versions (env ids ``…-v0``, ``-v1``, ``-v2``).
 
 Figures from ``pybullet_data/mjcf/walker2d.xml`` (Roboschool's walker, global
 coordinates, density 1000, ``inertiafromgeom``) and ``pybullet_envs``'
@@ -19,11 +19,18 @@ the floor, as in Roboschool.
   torso (where the MJCF puts it), gravity 9.8, friction 0.8 × 0.8, progress measured at
   the mean of Roboschool's 17 "parts" (:data:`ROBOSCHOOL_PARTS`), contacts observed one
   step late, PyBullet run with the ``"roboschool"`` settings preset; joint ranges the
-  paper's (default) or the stock model's (``joint_ranges="roboschool"``).
+  paper's (default) or the stock model's (``joint_ranges="roboschool"``). On PyBullet its
+  paired episodes match pybullet_envs' to ~1e-4 in most episodes, but not all: PyBullet
+  builds it from a URDF, with other numbers than the MJCF importer's.
+- **v2** (:func:`walker2d_v2`): v1, with PyBullet's robot built by PyBullet's own MJCF
+  importer from a walker2d.xml-style model (``"roboschool-mjcf"`` settings), so that its
+  simulation is pybullet_envs' to the last bit (the importer's float32 numbers, inertia
+  rule, massless hinge links, friction and collision margins). MuJoCo: unchanged from v1.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from bipedbench.rewards.default import DefaultRewardParams
@@ -262,3 +269,13 @@ def walker2d_v1(joint_ranges: str = "paper") -> RobotModel:
         joint_signs=tuple(signs[k] for _side in ("right", "left") for k in _KINDS),
     )
     return RobotModel(description, task, sim_settings="roboschool")
+
+
+def walker2d_v2(joint_ranges: str = "paper") -> RobotModel:
+    """Walker2d v2: v1 with PyBullet's robot built by its MJCF importer (module docstring).
+
+    Args:
+        joint_ranges: as for :func:`walker2d_v1`.
+    """
+    v1 = walker2d_v1(joint_ranges)
+    return dataclasses.replace(v1, sim_settings="roboschool-mjcf")
