@@ -131,7 +131,7 @@ def test_cli_analyze_writes_the_report(tmp_path):
     result = runner.invoke(app, ["analyze", str(run), "--episodes", "2"])
     assert result.exit_code == 0, result.output
     data = json.loads((run / "analysis" / "gait_similarity.json").read_text())
-    assert data["episodes"] == 2 and data["env"] == "bipedbench/Walker2d-mujoco-v1"
+    assert data["episodes"] == 2 and data["env"] == "bipedbench/Walker2d-mujoco-v2"
     assert set(data["joints"]) == set(JOINTS) and "cadence_steps_per_min" in data
     assert (run / "analysis" / "gait_curves.png").stat().st_size > 10_000
     pendulum = tmp_path / "pendulum"

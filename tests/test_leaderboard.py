@@ -71,7 +71,7 @@ def test_round_trip_train_submit_verify(archive):
             "submission.json",
         ]
         sub = json.loads(zf.read("submission.json"))
-    assert sub["env"]["id"] == "bipedbench/Walker2d-mujoco-v1" and sub["reward"] == "paper"
+    assert sub["env"]["id"] == "bipedbench/Walker2d-mujoco-v2" and sub["reward"] == "paper"
     assert [s["seed"] for s in sub["seeds"]] == [0, 1]
     assert sub["seeds"][0]["best_return"] == max(r for _, r in sub["seeds"][0]["evaluations"])
 
@@ -202,7 +202,7 @@ def board(archive, tmp_path_factory):
 
 def test_build_lists_verified_entries_per_env_and_the_rejected(board):
     text = (board / "LEADERBOARD.md").read_text()
-    assert "## bipedbench/Walker2d-mujoco-v1" in text
+    assert "## bipedbench/Walker2d-mujoco-v2" in text
     assert "| TD3 + r^d + r̂^g (t) | 2 |" in text
     assert "inflated.zip: re-evaluation: seed 0 claims" in text
     assert "paper: ATD3_RNN" not in text, "the paper's row belongs to the PyBullet Walker2d only"

@@ -103,7 +103,7 @@ def test_report_command_on_runs(tmp_path):
     result = runner.invoke(app, ["report", *dirs, "--out", str(tmp_path / "rep")])
     assert result.exit_code == 0, result.output
     text = (tmp_path / "rep" / "report.md").read_text()
-    assert "| bipedbench/Walker2d-mujoco-v1 | TD3 + r^d | 2 (2) | 300 |" in text
+    assert "| bipedbench/Walker2d-mujoco-v2 | TD3 + r^d | 2 (2) | 300 |" in text
     assert "0/2" in text, "walking seeds"
     bad = runner.invoke(app, ["report", str(tmp_path / "nothing")])
     assert bad.exit_code == 1 and "not a readable run directory" in bad.output

@@ -33,7 +33,7 @@ def test_train_eval_and_rollout_on_the_other_backend(tmp_path):
     result = runner.invoke(app, ["eval", str(run_dir), "--backend", "pybullet", "--json"])
     assert result.exit_code == 0, result.output
     summary = json.loads(result.output.strip().splitlines()[-1])
-    assert summary["env"] == "bipedbench/Walker2d-pybullet-v1" and summary["episodes"] == 10
+    assert summary["env"] == "bipedbench/Walker2d-pybullet-v2" and summary["episodes"] == 10
     rrd = tmp_path / "walk.rrd"
     result = runner.invoke(
         app,
