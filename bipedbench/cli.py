@@ -256,6 +256,13 @@ def run(
     flush_denormal: Annotated[
         bool, typer.Option(help="Flush denormal floats to zero (faster Adam on x86 CPUs).")
     ] = True,
+    tensorboard: Annotated[
+        bool,
+        typer.Option(
+            help="Also log train.csv's and evaluations.csv's scalars as TensorBoard events "
+            "(RUN/tensorboard; pip install 'bipedbench[tensorboard]')."
+        ),
+    ] = False,
     log_rerun: Annotated[
         bool, typer.Option(help="Log each new best policy's evaluation episode to rerun/.")
     ] = False,
@@ -358,6 +365,7 @@ def run(
                 checkpoint_every=checkpoint_every,
                 seed=seed,
                 log_rerun=log_rerun,
+                tensorboard=tensorboard,
                 q_error=q_error,
                 q_error_every=q_error_every,
                 q_error_states=q_error_states,

@@ -233,3 +233,24 @@ def test_resume_extends_a_finished_run_like_a_longer_run(tmp_path: Path) -> None
 
     assert rows("short") == rows("long")
     assert [r[0] for r in rows("long")] == ["step", "300", "600", "900"]
+
+
+def test_tensorboard_events_hold_the_csv_scalars(tmp_path: Path) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    out = tmp_path / "run"
+    run_ok(
+        out, "--env", "Pendulum-v1", "--agent", "td3", *QUICK, *SMALL_NETS["td3"], "--tensorboard"
+    )
+    events = EventAccumulator(str(out / "tensorboard"))
+    events.Reload()
+    evals = (out / "evaluations.csv").read_text().splitlines()
+    header, rows = evals[0].split(","), [r.split(",") for r in evals[1:]]
+    logged = events.Scalars("eval/mean_return")
+    assert [e.step for e in logged] == [int(r[0]) for r in rows] == [300, 600]
+    column = header.index("mean_return")
+    for event, row in zip(logged, rows, strict=True):
+        assert event.value == pytest.approx(float(row[column]), rel=1e-6)
+    train = (out / "train.csv").read_text().splitlines()
+    assert len(events.Scalars("train/return")) == len(train) - 1
+    assert "train/critic_loss" in events.Tags()["scalars"]

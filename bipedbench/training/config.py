@@ -50,6 +50,10 @@ class TrainConfig:
     log_rerun: bool = False
     """Log the first evaluation episode of every new best policy to ``rerun/best_step<N>.rrd``
     in the run directory (bipedbench envs only)."""
+    tensorboard: bool = False
+    """Also write TensorBoard event files (``tensorboard/`` in the run directory) with the
+    scalars of ``train.csv`` (``train/<column>``) and ``evaluations.csv`` (``eval/<column>``),
+    by environment step (needs the ``tensorboard`` extra)."""
     q_error: bool = False
     """Measure the critic's true-Q error (``q_error.csv``; ``bipedbench.analysis.q_error``):
     bipedbench envs, agents with ``q_estimate``, reward specs without gait terms."""

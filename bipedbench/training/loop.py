@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.metadata
+import importlib.util
 import math
 import platform
 import subprocess
@@ -214,6 +215,10 @@ class Trainer:
                     f"info[{missing[0]!r}] (bipedbench's robot envs report it); "
                     f"{gym_id(env)} does not: use --reward default or paper_rd"
                 )
+        if train.tensorboard and importlib.util.find_spec("tensorboard") is None:
+            raise ConfigError(
+                "--tensorboard needs the tensorboard package: pip install 'bipedbench[tensorboard]'"
+            )
         if config.train.log_rerun and not hasattr(self.eval_env.unwrapped, "robot"):
             raise ConfigError("--log-rerun needs a bipedbench env (--backend/--robot), not --env")
         self.obs_dim = self.env.observation_space.shape[0]
@@ -300,6 +305,15 @@ class Trainer:
         assert self.run_dir is not None
         self.eval_log = CsvLog(self.run_dir / "evaluations.csv", EVAL_COLUMNS)
         self.train_log = CsvLog(self.run_dir / "train.csv", TRAIN_COLUMNS)
+        self.tensorboard = None
+        if self.config.train.tensorboard:
+            from torch.utils.tensorboard import SummaryWriter
+
+            # A resumed run drops the events after its checkpoint, as the CSVs drop rows.
+            self.tensorboard = SummaryWriter(
+                str(self.run_dir / "tensorboard"),
+                purge_step=self.state.step + 1 if self.state.step else None,
+            )
         if self.reservoir is not None:
             self.q_log = CsvLog(self.run_dir / "q_error.csv", Q_ERROR_COLUMNS)
 
@@ -357,6 +371,8 @@ class Trainer:
             "loop": asdict(self.state),
         }
         save_checkpoint(self.run_dir, self.state.step, tensors, meta)
+        if self.tensorboard is not None:
+            self.tensorboard.flush()
 
     # --- the loop ---------------------------------------------------------------------
     def run(self, progress: bool = True) -> list[dict[str, str]]:
@@ -398,6 +414,8 @@ class Trainer:
                 QErrorConfig().window_steps,
             )
         write_json(self.run_dir / "summary.json", {**summary, "wall_time": self._wall_time()})
+        if self.tensorboard is not None:
+            self.tensorboard.close()
         return self.eval_log.rows()
 
     def _wall_time(self) -> float:
@@ -493,7 +511,9 @@ class Trainer:
     ) -> None:
         st = self.state
         st.episode += 1
-        self.train_log.append(
+        self._log_row(
+            self.train_log,
+            "train",
             {
                 "step": st.step,
                 "episode": st.episode,
@@ -505,8 +525,16 @@ class Trainer:
                 "steps_per_s": length / max(time.perf_counter() - t_start, 1e-9),
                 "threads": torch.get_num_threads(),
                 "wall_time": self._wall_time(),
-            }
+            },
         )
+
+    def _log_row(self, log: CsvLog, prefix: str, row: Mapping[str, Any]) -> None:
+        """A CSV row, and with ``--tensorboard`` its numbers as scalars at its step."""
+        log.append(row)
+        if self.tensorboard is not None:
+            for key, value in row.items():
+                if key != "step" and isinstance(value, int | float) and math.isfinite(value):
+                    self.tensorboard.add_scalar(f"{prefix}/{key}", value, row["step"])
 
     def _train(self, updates: int) -> dict[str, float]:
         """``updates`` agent updates on freshly sampled batches; mean metrics (one sync)."""
@@ -584,7 +612,9 @@ class Trainer:
     def _evaluate(self) -> None:
         cfg, st = self.config.train, self.state
         result = evaluate(self.agent, self.eval_env, cfg.eval_episodes, cfg.seed)
-        self.eval_log.append(
+        self._log_row(
+            self.eval_log,
+            "eval",
             {
                 "step": st.step,
                 "mean_return": result.mean_return,
@@ -597,7 +627,7 @@ class Trainer:
                 "mean_displacement": _blank_nan(result.mean_displacement),
                 "mean_right_heel_strikes": _blank_nan(result.mean_right_heel_strikes),
                 "wall_time": self._wall_time(),
-            }
+            },
         )
         st.last_eval = result.mean_return
         if st.best_return is None or result.mean_return > st.best_return:
