@@ -237,3 +237,15 @@ def test_auto_threads_logs_the_measured_count(tmp_path: Path) -> None:
     rows = [r for r in table(tmp_path / "run" / "train.csv") if int(r["updates"]) > 0]
     assert rows and all(int(r["threads"]) in candidate_counts(usable_cores()) for r in rows)
     assert int(rows[-1]["threads"]) == trainer.tuner.current
+
+
+def test_eta_comes_from_the_learning_rate_not_the_random_phase() -> None:
+    from bipedbench.training.loop import LearningEta
+
+    eta = LearningEta(total=1000, done=0, start_steps=100)
+    assert eta.seconds_left(90, now=1.0) is None  # random steps say nothing about learning
+    eta.update(100, now=10.0)
+    assert eta.seconds_left(100, now=10.0) is None
+    assert eta.seconds_left(300, now=20.0) == pytest.approx((1000 - 300) / 20.0)
+    resumed = LearningEta(total=1000, done=500, start_steps=100, now=0.0)  # timed from here
+    assert resumed.seconds_left(600, now=10.0) == pytest.approx(40.0)

@@ -218,7 +218,8 @@ class BatchedTrainer:
         work: list[_Work | None] = [None] * n
         self._window = _Window(n)
         total, done = steps * n, sum(t.state.step for t in self.trainers)
-        with _progress_bar(progress, total, done) as bar:
+        start = self.config.train.start_steps * n  # all seeds' random steps
+        with _progress_bar(progress, total, done, start) as bar:
             while True:
                 for k in range(n):
                     if work[k] is None:

@@ -383,7 +383,9 @@ class Trainer:
         # Without a live bar (disabled, or output to a file), one line per evaluation.
         progress = progress and sys.stdout.isatty()
         self._log_lines = not progress
-        with _progress_bar(progress, self.config.train.steps, self.state.step) as bar:
+        steps, start = self.config.train.steps, self.config.train.start_steps
+        self._eta = LearningEta(steps, self.state.step, start)
+        with _progress_bar(progress, steps, self.state.step, start) as bar:
             self._bar = bar
             while self.state.step < self.config.train.steps:
                 self._episode()
@@ -486,6 +488,8 @@ class Trainer:
 
     def _after_step(self) -> None:
         cfg, st = self.config.train, self.state
+        if st.step == cfg.start_steps and hasattr(self, "_eta"):
+            self._eta.update(st.step)
         if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
             self._evaluate()
         if self.reservoir is not None and st.step % (cfg.q_error_every // 10 or 1) == 0:
@@ -645,9 +649,15 @@ class Trainer:
                 f"{self.log_prefix}step {st.step:,}/{cfg.steps:,}: return "
                 f"{result.mean_return:.1f} ± "
                 f"{result.std_return:.1f}, length {result.mean_length:.0f}{walks}; best "
-                f"{st.best_return:.1f} at step {st.best_step:,}; {self._wall_time() / 60:.1f} min",
+                f"{st.best_return:.1f} at step {st.best_step:,}; {self._wall_time() / 60:.1f} min"
+                + self._eta_text(),
                 flush=True,
             )
+
+    def _eta_text(self) -> str:
+        eta = getattr(self, "_eta", None)
+        left = None if eta is None else eta.seconds_left(self.state.step)
+        return "" if left is None else f", ETA {left / 60:.0f} min"
 
     def _log_rerun(self, step: int) -> None:
         """One rerun recording of the best policy's first evaluation episode."""
@@ -691,9 +701,33 @@ def _blank_nan(value: float) -> float | str:
     return "" if math.isnan(value) else value
 
 
+class LearningEta:
+    """Time left, from the rate since learning started (the random-action steps before it
+    run several times faster than learning ones, so their rate would promise too soon)."""
+
+    def __init__(self, total: int, done: int, start_steps: int, now: float | None = None) -> None:
+        self.total, self.start_steps = total, start_steps
+        self.t0: float | None = None
+        self.step0 = 0
+        self.update(done, now)
+
+    def update(self, step: int, now: float | None = None) -> None:
+        if self.t0 is None and step >= self.start_steps:
+            self.t0, self.step0 = (time.perf_counter() if now is None else now), step
+
+    def seconds_left(self, step: int, now: float | None = None) -> float | None:
+        """``None`` until some learning steps were timed."""
+        now = time.perf_counter() if now is None else now
+        if self.t0 is None or step <= self.step0 or now <= self.t0:
+            return None
+        rate = (step - self.step0) / (now - self.t0)
+        return (self.total - step) / rate
+
+
 @contextlib.contextmanager
-def _progress_bar(enabled: bool, total: int, done: int) -> Iterator[Any]:
-    """Yields ``update(step, last_eval)``; a rich bar with steps/s, ETA and the last eval."""
+def _progress_bar(enabled: bool, total: int, done: int, start_steps: int = 0) -> Iterator[Any]:
+    """Yields ``update(step, last_eval)``; a rich bar with steps/s, the time left (from the
+    learning rate: :class:`LearningEta`) and the last evaluation."""
     if not enabled:
         yield lambda step, last_eval: None
         return
@@ -703,27 +737,38 @@ def _progress_bar(enabled: bool, total: int, done: int) -> Iterator[Any]:
         Progress,
         ProgressColumn,
         TextColumn,
-        TimeRemainingColumn,
     )
     from rich.text import Text
+
+    eta = LearningEta(total, done, start_steps)
 
     class RateColumn(ProgressColumn):
         def render(self, task: Any) -> Text:
             speed = task.speed
             return Text(f"{speed:,.0f} steps/s" if speed else "… steps/s")
 
+    class LearningTimeLeft(ProgressColumn):
+        def render(self, task: Any) -> Text:
+            left = eta.seconds_left(int(task.completed))
+            if left is None:
+                return Text("ETA once learning starts" if task.completed < start_steps else "ETA …")
+            minutes, secs = divmod(int(left), 60)
+            hours, minutes = divmod(minutes, 60)
+            return Text(f"ETA {hours}:{minutes:02d}:{secs:02d}")
+
     columns = (
         TextColumn("training"),
         BarColumn(),
         MofNCompleteColumn(),
         RateColumn(),
-        TimeRemainingColumn(),
+        LearningTimeLeft(),
         TextColumn("last eval: {task.fields[last_eval]}"),
     )
     with Progress(*columns, transient=False) as bar:
         task = bar.add_task("train", total=total, completed=done, last_eval="—")
 
         def update(step: int, last_eval: float | None) -> None:
+            eta.update(step)
             text = "—" if last_eval is None or math.isnan(last_eval) else f"{last_eval:.1f}"
             bar.update(task, completed=step, last_eval=text)
 
