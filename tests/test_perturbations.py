@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import gymnasium as gym
@@ -13,7 +14,7 @@ import bipedbench  # noqa: F401
 from bipedbench.perturbations import Perturbation
 from tests.conftest import BACKEND_NAMES
 
-WALKER = {b: f"bipedbench/Walker2d-{b}-v1" for b in BACKEND_NAMES}
+WALKER = {b: f"bipedbench/Walker2d-{b}-v2" for b in BACKEND_NAMES}
 
 
 def make(backend: str, **perturbation) -> gym.Env:
@@ -159,3 +160,21 @@ def test_bad_perturbations_are_clear_errors():
     with pytest.raises(ValueError, match="push_steps are 1-based"):
         Perturbation(push_steps=(0,))
     assert Perturbation.from_value({"mass_scale": 1.2}).to_dict() == {"mass_scale": 1.2}
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_friction_scale_changes_how_far_the_feet_slide(backend):
+    """On a 20° downhill (zero action, the same seeded start) the feet slide downhill less
+    the higher the friction: strictly less at each of 0.25, 0.5, 1, 1.5 × friction."""
+    travel = []
+    for scale in (0.25, 0.5, 1.0, 1.5):
+        env = make(backend, friction_scale=scale, slope_deg=-20.0)
+        env.reset(seed=0)
+        feet = env.robot.site_index(("right_foot_com", "left_foot_com"))
+        xs = []
+        for _ in range(20):
+            env.step(np.zeros(6))
+            xs.append(env.state.site_pos[feet, 0].copy())
+        travel.append(float(np.mean(xs[-1] - xs[5])))  # after landing, along the slope
+    assert all(a > b for a, b in itertools.pairwise(travel)), travel
+    assert travel[0] > 0.02 and travel[0] > 5 * max(travel[-1], 0.002), travel
