@@ -34,6 +34,10 @@ def train(out: Path, seed: int, steps: int = 300) -> Path:
 def archive(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("lb")
     runs = [train(root / f"s{seed}", seed) for seed in (0, 1)]
+    # seed 1 has been through `bipedbench robustness` (its claim travels with it)
+    (runs[1] / "robustness").mkdir()
+    claim = {"suite": "standard", "episodes": 2, "score": 0.625}
+    (runs[1] / "robustness" / "robustness.json").write_text(json.dumps(claim))
     out = root / "submission.zip"
     result = runner.invoke(app, ["submit", *map(str, runs), "-o", str(out), "--description", "t"])
     assert result.exit_code == 0, result.output
@@ -74,6 +78,8 @@ def test_round_trip_train_submit_verify(archive):
     assert sub["env"]["id"] == "bipedbench/Walker2d-mujoco-v2" and sub["reward"] == "paper"
     assert [s["seed"] for s in sub["seeds"]] == [0, 1]
     assert sub["seeds"][0]["best_return"] == max(r for _, r in sub["seeds"][0]["evaluations"])
+    assert sub["seeds"][0]["robustness"] is None
+    assert sub["seeds"][1]["robustness"] == {"score": 0.625, "suite": "standard", "episodes": 2}
 
 
 def _tensor_edit(change):
@@ -101,7 +107,15 @@ def _first_key(tensors) -> str:
     return sorted(tensors)[0]
 
 
+def _robust(sub):
+    sub["seeds"][1]["robustness"]["score"] = 1.5
+
+
 TAMPERED = {
+    "robustness out of [0, 1]": (
+        lambda src, dst: rewrite(src, dst, edit_json=_robust),
+        "schema",
+    ),
     "changed weight": (
         lambda src, dst: rewrite(
             src, dst, edit_files=_tensor_edit(lambda t: t[_first_key(t)].add_(1.0))
@@ -204,6 +218,7 @@ def test_build_lists_verified_entries_per_env_and_the_rejected(board):
     text = (board / "LEADERBOARD.md").read_text()
     assert "## bipedbench/Walker2d-mujoco-v2" in text
     assert "| TD3 + r^d + r̂^g (t) | 2 |" in text
+    assert "robustness (claimed)" in text and "| 0.625 (1/2 seeds) |" in text
     assert "inflated.zip: re-evaluation: seed 0 claims" in text
     assert "paper: ATD3_RNN" not in text, "the paper's row belongs to the PyBullet Walker2d only"
     assert (board / "interval_estimates.png").stat().st_size > 5_000

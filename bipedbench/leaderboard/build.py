@@ -42,6 +42,7 @@ class Entry:
     claimed: np.ndarray  # highest test return per seed, as submitted
     verified: np.ndarray  # per seed, re-evaluated
     walks: list[float | None]
+    robustness: list[float]  # claimed scores of the seeds that have one (not re-run)
     wall_time: float | None
     date: str
 
@@ -80,6 +81,7 @@ def load_entries(directory: Path, episodes: int = 10) -> tuple[list[Entry], list
                 claimed=np.array([s["best_return"] for s in seeds]),
                 verified=np.array([result.reevaluated[s["seed"]] for s in seeds]),
                 walks=[s["walks"] for s in seeds],
+                robustness=[s["robustness"]["score"] for s in seeds if s.get("robustness")],
                 wall_time=float(np.mean([s["wall_time"] for s in seeds if s["wall_time"]]))
                 if any(s["wall_time"] for s in seeds)
                 else None,
@@ -137,7 +139,7 @@ def build(directory: Path, out: Path, episodes: int = 10) -> Path:
         td3 = next((e for e in rows if e.agent == "td3"), None)
         header = ["method", "seeds", "highest test return (claimed)", "re-evaluated",
                   "IQM [95 % CI]", "median", "optimality gap", "P(> TD3)", "walking seeds",
-                  "steps", "wall time", "date"]  # fmt: skip
+                  "robustness (claimed)", "steps", "wall time", "date"]  # fmt: skip
         body = []
         for e in rows:
             p, c = point[e.file] * reference, ci[e.file] * reference
@@ -153,7 +155,7 @@ def build(directory: Path, out: Path, episodes: int = 10) -> Path:
                 f"{p[0]:.1f} [{c[0, 0]:.1f}, {c[1, 0]:.1f}]", f"{p[1]:.1f}",
                 f"{point[e.file][2]:.3f}", better,
                 f"{sum(w >= 0.5 for w in walks)}/{len(walks)}" if walks else "—",
-                f"{e.steps:,}", wall, e.date,
+                _robustness(e), f"{e.steps:,}", wall, e.date,
             ])  # fmt: skip
             figure_rows.append((table, e.label, p[0], c[0, 0], c[1, 0]))
         ref_row = _paper_row(table, len(header))
@@ -187,13 +189,22 @@ _METHOD_NOTE = (
     "the best evaluation of each seed (10 deterministic episodes of Σ r^d). IQM, median and "
     "optimality gap with 95 % stratified-bootstrap CIs (rliable) over the re-evaluated seeds, "
     "normalised by the table's best seed. One table per env id: scores from different "
-    "simulators are never compared."
+    "simulators are never compared. Robustness: the mean `bipedbench robustness` score "
+    "(retained return over the standard perturbation grid on both simulators, in [0, 1]) "
+    "of the seeds that report one, as submitted: the verifier does not re-run the grid."
 )
 _CSS = (
     "body{font-family:sans-serif;margin:2em;max-width:80em}table{border-collapse:collapse;"
     "margin:1em 0}td,th{border:1px solid #bbb;padding:.3em .6em;text-align:right}"
     "td:first-child,th:first-child{text-align:left}tr.reference{color:#666;font-style:italic}"
 )
+
+
+def _robustness(e: Entry) -> str:
+    if not e.robustness:
+        return "—"
+    mean = float(np.mean(e.robustness))
+    return f"{mean:.3f} ({len(e.robustness)}/{len(e.claimed)} seeds)"
 
 
 def _mean_sd(x: np.ndarray) -> str:

@@ -59,8 +59,26 @@ def _seed_entry(run_dir: Path) -> tuple[dict[str, Any], bytes, dict[str, Any]]:
         "final_return": curve[-1][1],
         "walks": float(best_row["walks"]) if best_row.get("walks") not in (None, "") else None,
         "wall_time": summary.get("wall_time"),
+        "robustness": _robustness_claim(run_dir),
     }
     return entry, weights, {"config": config, "saved": saved}
+
+
+def _robustness_claim(run_dir: Path) -> dict[str, Any] | None:
+    """The run's ``bipedbench robustness`` result (``RUN/robustness/robustness.json``), if
+    it has one: the score with the suite and episodes it was measured with."""
+    path = run_dir / "robustness" / "robustness.json"
+    if not path.is_file():
+        return None
+    data = read_json(path)
+    score = data.get("score")
+    if not isinstance(score, int | float) or not 0.0 <= score <= 1.0:
+        raise SubmissionError(f"{path}: no robustness score in [0, 1]")
+    return {
+        "score": float(score),
+        "suite": str(data.get("suite", "")),
+        "episodes": int(data.get("episodes", 0)),
+    }
 
 
 def make_submission(
