@@ -89,18 +89,20 @@ def make_policy(name: str, seed: int = 0) -> Policy:
 
 
 def load_policy(path: str | Path, env: gym.Env, which: str = "best") -> Policy:
-    """The trained policy (``best`` or ``last``) of a run directory, acting on ``env``.
+    """The trained policy (``best`` or ``last``) of a run directory, or of a policy file in
+    one (``RUN/best_policy.pt``, ``RUN/checkpoints/step_<N>.pt``), acting on ``env``.
 
     Raises ``FileNotFoundError`` for a missing path, ``ValueError`` for a directory that
     is not a usable run (its messages name the problem).
     """
     from bipedbench.training.evaluation import AgentPolicy
-    from bipedbench.training.runs import restore_agent
+    from bipedbench.training.runs import locate_run, restore_agent
 
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"no run directory or checkpoint at {p}")
-    agent, _ = restore_agent(p, env, which)
+    run_dir, policy = locate_run(p)
+    agent, _ = restore_agent(run_dir, env, which if policy == "best" else policy)
     return AgentPolicy(agent, env)
 
 

@@ -198,3 +198,74 @@ def test_stepping_after_termination_warns_once():
         env.reset(seed=1)
         env.step(np.zeros(6))
     env.close()
+
+
+PENDULUM = ["--env", "Pendulum-v1", "--agent", "td3", "--hidden-sizes", "16,16", "--threads", "1"]
+
+
+def test_the_last_step_is_evaluated_and_best_policy_is_the_argmax(tmp_path):
+    """--steps not a multiple of --eval-every: the last step is evaluated too; best_policy
+    is the argmax row of evaluations.csv, and `eval` reproduces its score exactly."""
+    import csv
+
+    out = tmp_path / "run"
+    args = [*PENDULUM, "--steps", "700", "--start-steps", "200", "--eval-every", "300"]
+    result = runner.invoke(app, ["run", *args, "--eval-episodes", "2", "--no-progress",
+                                 "--out", str(out)])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    with (out / "evaluations.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["step"]) for r in rows] == [300, 600, 700]
+    best_row = max(rows, key=lambda r: float(r["mean_return"]))
+    best = json.loads((out / "best_policy.json").read_text())
+    assert best["step"] == int(best_row["step"])
+    assert best["mean_return"] == float(best_row["mean_return"])
+    result = runner.invoke(app, ["eval", str(out), "--episodes", "2", "--json"])
+    assert result.exit_code == 0, result.output
+    assert json.loads(result.output.strip().splitlines()[-1])["mean_return"] == pytest.approx(
+        best["mean_return"], rel=1e-9
+    )
+
+
+def test_rollout_takes_a_policy_file(tmp_path):
+    """`bipedbench rollout RUN/best_policy.pt` (a checkpoint file, not the run directory)."""
+    out = tmp_path / "run"
+    run(out, "--steps", "300", "--start-steps", "200", "--eval-every", "300")
+    rrd = tmp_path / "best.rrd"
+    result = runner.invoke(app, ["rollout", str(out / "best_policy.pt"), "--rrd", str(rrd),
+                                 "--max-steps", "20"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert rrd.stat().st_size > 1000
+    (step,) = (out / "checkpoints").glob("step_*.pt")
+    result = runner.invoke(app, ["rollout", str(step), "--rrd", str(tmp_path / "last.rrd"),
+                                 "--max-steps", "20"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    result = runner.invoke(app, ["rollout", str(out / "config.json"), "--rrd", str(rrd)])
+    assert result.exit_code != 0 and "not a run's best_policy.pt" in result.output
+
+
+def test_ctrl_c_exits_130_with_the_resume_command(tmp_path):
+    """SIGINT (Ctrl-C) during training: exit status 130, and the exact command to resume."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "bipedbench.cli", "run", *PENDULUM, "--steps", "20000",
+           "--start-steps", "200", "--eval-every", "400", "--eval-episodes", "1",
+           "--no-progress", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    latest = out / "checkpoints" / "latest.json"
+    deadline = time.monotonic() + 120
+    while not latest.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert f"bipedbench run --resume {out} --threads 1" in err
+    resumed = subprocess.run(
+        [sys.executable, "-m", "bipedbench.cli", "run", "--resume", str(out), "--steps", "1000",
+         "--threads", "1", "--no-progress"], capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert resumed.returncode == 0 and "Resuming" in resumed.stdout, resumed.stderr

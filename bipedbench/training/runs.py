@@ -63,9 +63,27 @@ def check_saved_config(config: RunConfig, gym_id: str | None) -> None:
         raise ValueError(f"run.env.env is {config.env.env}, but the run trained on {gym_id}")
 
 
+def locate_run(path: Path) -> tuple[Path, str | Path]:
+    """(run directory, policy) of a run directory (its ``best`` policy) or of a policy file
+    inside one: ``RUN/best_policy.pt`` or a checkpoint ``RUN/checkpoints/step_<N>.pt``."""
+    path = Path(path)
+    if not path.is_file():
+        return path, "best"
+    if path.name == "best_policy.pt":
+        return path.parent, "best"
+    if path.parent.name == "checkpoints" and path.suffix == ".pt":
+        return path.parent.parent, path
+    raise RunDirError(f"{path} is a file but not a run's best_policy.pt or checkpoints/step_<N>.pt")
+
+
 def run_env(run_dir: Path) -> EnvConfig | None:
     """The robot env a run trained on (version and env kwargs included); ``None`` for a
-    ``--env`` run or a directory that is not a readable run."""
+    ``--env`` run or a directory that is not a readable run. ``run_dir`` may also be a
+    policy file inside one (:func:`locate_run`)."""
+    try:
+        run_dir, _ = locate_run(Path(run_dir))
+    except RunDirError:
+        return None
     if not (Path(run_dir) / "config.json").is_file():
         return None
     try:
@@ -88,8 +106,12 @@ def resolve_device(name: str) -> torch.device:
     return device
 
 
-def load_policy(run_dir: Path, which: str) -> tuple[dict[str, Any], int]:
-    """Agent state of the ``best`` policy or the ``last`` checkpoint, and its step."""
+def load_policy(run_dir: Path, which: str | Path) -> tuple[dict[str, Any], int]:
+    """Agent state of the ``best`` policy, the ``last`` checkpoint, or the checkpoint file
+    ``which`` (a path), and its step."""
+    if isinstance(which, Path):
+        meta = read_json(which.with_suffix(".json"))
+        return load_tensors(which)["agent"], int(meta["step"])
     if which == "best":
         info = read_json(run_dir / "best_policy.json")
         return load_tensors(run_dir / "best_policy.pt")["agent"], int(info["step"])
@@ -100,7 +122,7 @@ def load_policy(run_dir: Path, which: str) -> tuple[dict[str, Any], int]:
 
 
 def restore_agent(
-    run_dir: Path, env: gym.Env, which: str = "best", device: str = "cpu"
+    run_dir: Path, env: gym.Env, which: str | Path = "best", device: str = "cpu"
 ) -> tuple[Agent, int]:
     """The agent of a run directory with its ``best`` or ``last`` policy, sized for ``env``.
 
