@@ -257,3 +257,46 @@ def test_friction_is_the_description_s_on_both_simulators(backend):
             combined = floor * foot  # PyBullet multiplies them
         assert combined == pytest.approx(wanted, rel=1e-6), (version, floor, foot)
         env.close()
+
+
+@pytest.mark.parametrize("version", ["v0", "v2"])
+def test_observation_entries_from_a_known_state(version):
+    """Each observation entry from a hand-made state (task code only, no simulator):
+    height relative to reset, the target angle, 0.3 × velocity in the yaw frame, roll and
+    pitch, normalised angles, 0.1 × q̇ clipped to ±5, contacts."""
+    import math
+
+    from bipedbench.interface import BipedState
+
+    env = gym.make(bipedbench.env_id("walker2d", "mujoco", version)).unwrapped
+    task = env.task
+    lo, hi = task.joint_ranges[:, 0], task.joint_ranges[:, 1]
+    mid, half = (lo + hi) / 2, (hi - lo) / 2
+    sites = np.zeros((len(env.robot.sites), 3))
+
+    def state(pos, rpy, vel, q, qd, contacts) -> BipedState:
+        site_pos = sites.copy()
+        site_pos[:] = pos  # every progress site at the torso: the position is the torso's
+        return BipedState(0.0, np.array(pos, float), np.array(rpy, float), np.array(vel, float),
+                          np.array(q, float), np.array(qd, float), np.zeros(6),
+                          np.array(contacts), np.zeros(2, bool), site_pos)  # fmt: skip
+
+    task.reset(state([0.0, 0.0, 1.25], [0, 0, 0], [0, 0, 0], mid, np.zeros(6), [False, False]))
+    norm = np.array([0.5, -0.5, 0.25, -1.0, 1.0, 0.0])
+    qd = np.array([10.0, -20.0, 30.0, -60.0, 70.0, 0.0])
+    s = state([1.0, 0.5, 1.4], [0.1, -0.2, 0.3], [1.0, 2.0, 3.0], mid + norm * half, qd,
+              [True, False])  # fmt: skip
+    obs = task.observation(s)
+    yaw = 0.3
+    angle = math.atan2(-0.5, task.config.target_distance - 1.0) - yaw
+    c, s_ = math.cos(yaw), math.sin(yaw)
+    forward, side = 0.3 * (c * 1.0 + s_ * 2.0), 0.3 * (-s_ * 1.0 + c * 2.0)
+    expected = [0.15, math.sin(angle), math.cos(angle), forward, side, 0.9, 0.1, -0.2]
+    np.testing.assert_allclose(obs[:8], expected, atol=1e-6)
+    signs = np.asarray(task.config.joint_signs)
+    np.testing.assert_allclose(obs[8:20:2], norm * signs, atol=1e-6)
+    np.testing.assert_allclose(obs[9:20:2], np.clip(0.1 * qd * signs, -5, 5), atol=1e-6)
+    assert obs[9 + 2 * 3] == -5.0 and obs[9 + 2 * 4] == 5.0  # clipped
+    late = task.config.contacts_observed_late
+    assert obs[20:22].tolist() == ([0.0, 0.0] if late else [1.0, 0.0])
+    env.close()
