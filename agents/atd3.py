@@ -1,6 +1,6 @@
 """ATD3 (the paper's Adversarial TD3): TD3 with adversarial critics and a mean-Q actor.
 
-SPEC §3 / paper Alg. 1: the target is TD3's, y = r + γ(1 − done)·min(Q1′, Q2′)(s′, ã′);
+The paper's Alg. 1: the target is TD3's, y = r + γ(1 − done)·min(Q1′, Q2′)(s′, ã′);
 the critics minimise MSE(Q1, y) + MSE(Q2, y) − β·MSE(Q1, Q2) (β = 0.1), which pushes the two
 estimates to opposite sides of y; the delayed actor maximises (Q1 + Q2)/2.
 Networks are TD3's 400-300 MLPs.
@@ -36,7 +36,7 @@ from bipedbench.agents.td3 import td3_target
 
 @dataclass
 class ATD3Config:
-    """ATD3 hyper-parameters; the defaults are the paper's (SPEC §3)."""
+    """ATD3 hyper-parameters; the defaults are the paper's (the paper's)."""
 
     actor_lr: float = 1e-3
     """Adam learning rate of the actor."""

@@ -1,6 +1,6 @@
 """ATD3_RNN (the paper's main agent): ATD3's losses with GRU networks on observation windows.
 
-SPEC §3: the input is the window of the last T = 2 observations (at an episode start the
+The paper's network: the input is the window of the last T = 2 observations (at an episode start the
 window is filled with copies of the first observation; windows never cross episodes — the
 replay buffer builds them). Every window is read from a zero hidden state.
 
@@ -37,7 +37,7 @@ from bipedbench.agents.common import (
 
 @dataclass
 class ATD3RNNConfig:
-    """ATD3_RNN hyper-parameters; the defaults are the paper's (SPEC §3)."""
+    """ATD3_RNN hyper-parameters; the defaults are the paper's (the paper's)."""
 
     window: int = 2
     """Length T of the observation window (the paper found T = 2 most reliable)."""

@@ -1,6 +1,6 @@
 """TD3 (Fujimoto et al. 2018): twin critics, min target, delayed actor on Q1.
 
-SPEC §3: actor MLP 400-300 ReLU → tanh; critics MLP 400-300 on (s, a);
+The paper's networks: actor MLP 400-300 ReLU → tanh; critics MLP 400-300 on (s, a);
 y = r + γ(1 − done)·min(Q1′, Q2′)(s′, ã′) with ã′ = clip(π′(s′) + clip(N(0, 0.2), ±0.5), ±1);
 critic loss MSE(Q1, y) + MSE(Q2, y); every ``policy_delay`` updates the actor maximises Q1
 and the targets move by τ.
@@ -35,7 +35,7 @@ from bipedbench.agents.common import (
 
 @dataclass
 class TD3Config:
-    """TD3 hyper-parameters; the defaults are the paper's (SPEC §3)."""
+    """TD3 hyper-parameters; the defaults are the paper's (the paper's)."""
 
     actor_lr: float = 1e-3
     """Adam learning rate of the actor."""

@@ -1,6 +1,6 @@
 """Benchmark (not a test): paper-budget training runs and the agents' update speed.
 
-Full runs, one per agent (SPEC §4 budget: 300k steps on Walker2d; ≈ 30 min of updates for
+Full runs, one per agent (the paper's budget: 300k steps on Walker2d; ≈ 30 min of updates for
 TD3 and ≈ 2 h for ATD3_RNN on a 2-core CPU)::
 
     python benchmarks/train_agents.py run --agent td3 --env Walker2d-v5

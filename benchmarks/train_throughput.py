@@ -1,6 +1,6 @@
 """Benchmark: training throughput of bipedbench's agents against Stable-Baselines3 TD3.
 
-Same env (``bipedbench/Walker2d-mujoco-v0``), same protocol (SPEC §3: 400-300 nets, batch 100,
+Same env (``bipedbench/Walker2d-mujoco-v0``), same protocol (the paper's: 400-300 nets, batch 100,
 lr 1e-3, τ 0.005, policy delay 2, target noise 0.2 clipped at 0.5, exploration N(0, 0.1),
 at every episode end as many updates as the episode had steps), same number of random and
 learning steps. Candidates run in rounds in one process, in ABBA order (so a change in

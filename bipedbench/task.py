@@ -1,7 +1,7 @@
 """The walking task, written once for every robot and every backend.
 
 Turns a backend's :class:`~bipedbench.interface.BipedState` into the 22-dimensional
-observation (SPEC §1, the Roboschool locomotor layout), the default reward r^d and the
+observation (the Roboschool locomotor layout; BipedEnv's docstring), the default reward r^d and the
 termination rule.
 """
 

@@ -1,4 +1,4 @@
-"""The paper's gait reward r^g (SPEC §2, paper Table I), from foot contacts and joint angles.
+"""The paper's gait reward r^g (paper Table I), from foot contacts and joint angles.
 
 Inputs are backend-agnostic: per environment step t (= transition t of the episode, 0-based)
 the foot contacts ``[right, left]`` and the six joint angles in radians, canonical order

@@ -26,7 +26,7 @@ class ConfigError(ValueError):
 
 @dataclass
 class TrainConfig:
-    """The training protocol (SPEC §3). ``None`` fields take the robot's paper value."""
+    """The training protocol (the paper's). ``None`` fields take the robot's paper value."""
 
     steps: int | None = None
     """Environment steps to train for (paper: 300,000 Walker2d, 1,000,000 Atlas)."""
