@@ -30,7 +30,8 @@ from results_file import update_results
 HERE = Path(__file__).parent
 START, END = "<!-- learning:start -->", "<!-- learning:end -->"
 
-# The paper's statistic: highest test reward, mean ± SD over 5 seeds, Roboschool Walker2d (PyBullet), 0.3 M steps.
+# The paper's statistic: highest test reward, mean ± SD over 5 seeds, Roboschool Walker2d
+# (PyBullet), 0.3 M steps.
 PAPER_WALKER2D = {
     "td3": "1592.06 ± 578.32 (TD3 + r^d)",
     "atd3": "1994.40 ± 147.55 (ATD3 + r^d + r̂^g)",

@@ -1,6 +1,6 @@
 """The default reward r^d (Roboschool ``WalkerBaseBulletEnv.step``), from the state.
 
-r^d = alive + progress + electricity + joints_at_limit + feet_collision (Roboschool's ``WalkerBaseBulletEnv.step``).
+r^d = alive + progress + electricity + joints_at_limit + feet_collision.
 Computed in core from :class:`~bipedbench.interface.BipedState`, so every backend and
 every robot shares the same code.
 """
