@@ -255,7 +255,13 @@ def test_ctrl_c_exits_130_with_the_resume_command(tmp_path):
     cmd = [sys.executable, "-m", "bipedbench.cli", "run", *PENDULUM, "--steps", "20000",
            "--start-steps", "200", "--eval-every", "400", "--eval-episodes", "1",
            "--no-progress", "--out", str(out)]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # A shell runs background jobs with SIGINT ignored, and a child inherits that: give the
+    # run the default disposition, as a terminal's foreground process has.
+    def default_sigint() -> None:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_sigint)  # fmt: skip
     latest = out / "checkpoints" / "latest.json"
     deadline = time.monotonic() + 120
     while not latest.exists() and proc.poll() is None and time.monotonic() < deadline:
