@@ -255,6 +255,7 @@ def test_ctrl_c_exits_130_with_the_resume_command(tmp_path):
     cmd = [sys.executable, "-m", "bipedbench.cli", "run", *PENDULUM, "--steps", "20000",
            "--start-steps", "200", "--eval-every", "400", "--eval-episodes", "1",
            "--no-progress", "--out", str(out)]  # fmt: skip
+
     # A shell runs background jobs with SIGINT ignored, and a child inherits that: give the
     # run the default disposition, as a terminal's foreground process has.
     def default_sigint() -> None:
