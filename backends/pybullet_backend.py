@@ -34,6 +34,7 @@ disabled. Joint armature is not modelled by PyBullet.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import tempfile
 import weakref
@@ -92,26 +93,20 @@ class PyBulletSettings:
     importer_density: float = 1000.0
 
 
+_ROBOSCHOOL = PyBulletSettings(
+    link_damping=None,
+    contact_erp=0.9,
+    internal_substeps=True,
+    stale_reads=True,
+    split_friction=True,
+)
 #: The settings presets (``RobotModel.sim_settings`` names one).
 SETTINGS: dict[str, PyBulletSettings] = {
     "bipedbench": PyBulletSettings(),
-    "roboschool": PyBulletSettings(
-        link_damping=None,
-        contact_erp=0.9,
-        internal_substeps=True,
-        stale_reads=True,
-        split_friction=True,
-    ),
+    "roboschool": _ROBOSCHOOL,
     # Walker2d v2: as "roboschool", and the robot built by PyBullet's MJCF importer, as
     # pybullet_envs builds it (bit-identical simulations).
-    "roboschool-mjcf": PyBulletSettings(
-        link_damping=None,
-        contact_erp=0.9,
-        internal_substeps=True,
-        stale_reads=True,
-        split_friction=True,
-        importer_layout=True,
-    ),
+    "roboschool-mjcf": dataclasses.replace(_ROBOSCHOOL, importer_layout=True),
 }
 
 

@@ -671,6 +671,16 @@ _EXECUTOR_HELP = (
 )
 
 
+# The executor options `reproduce paper` and `sweep` share.
+_Executor = Annotated[str, typer.Option(help=_EXECUTOR_HELP)]
+_BatchSeeds = Annotated[str, typer.Option(help=_BATCH_SEEDS_HELP)]
+_RayAddress = Annotated[
+    str | None, typer.Option(help="--executor ray: a running cluster's address.")
+]
+_RayCpus = Annotated[float, typer.Option(help="--executor ray: CPUs per task.")]
+_RayGpus = Annotated[float, typer.Option(help="--executor ray: GPUs per task.")]
+
+
 @reproduce_app.command("paper")
 def reproduce_paper(
     robot: Annotated[str, typer.Option(help="walker2d or atlas.")] = "walker2d",
@@ -687,13 +697,11 @@ def reproduce_paper(
     ] = None,
     out: Annotated[Path, typer.Option(help="Root directory of the runs.")] = Path("runs/paper"),
     jobs: Annotated[int, typer.Option(help="Runs at a time (one torch thread each).")] = 0,
-    executor: Annotated[str, typer.Option(help=_EXECUTOR_HELP)] = "local",
-    batch_seeds: Annotated[str, typer.Option(help=_BATCH_SEEDS_HELP)] = "auto",
-    ray_address: Annotated[
-        str | None, typer.Option(help="--executor ray: a running cluster's address.")
-    ] = None,
-    ray_cpus: Annotated[float, typer.Option(help="--executor ray: CPUs per task.")] = 1.0,
-    ray_gpus: Annotated[float, typer.Option(help="--executor ray: GPUs per task.")] = 0.0,
+    executor: _Executor = "local",
+    batch_seeds: _BatchSeeds = "auto",
+    ray_address: _RayAddress = None,
+    ray_cpus: _RayCpus = 1.0,
+    ray_gpus: _RayGpus = 0.0,
     run_args: Annotated[
         str, typer.Option(help="Extra `bipedbench run` flags for every new run, e.g. for tests.")
     ] = "",
@@ -749,13 +757,11 @@ def sweep(
     steps: Annotated[int | None, typer.Option(help="Steps per run (default: the paper's).")] = None,
     out: Annotated[Path, typer.Option(help="Root directory of the runs.")] = Path("runs/sweep"),
     jobs: Annotated[int, typer.Option(help="Runs at a time (one torch thread each).")] = 0,
-    executor: Annotated[str, typer.Option(help=_EXECUTOR_HELP)] = "local",
-    batch_seeds: Annotated[str, typer.Option(help=_BATCH_SEEDS_HELP)] = "auto",
-    ray_address: Annotated[
-        str | None, typer.Option(help="--executor ray: a running cluster's address.")
-    ] = None,
-    ray_cpus: Annotated[float, typer.Option(help="--executor ray: CPUs per task.")] = 1.0,
-    ray_gpus: Annotated[float, typer.Option(help="--executor ray: GPUs per task.")] = 0.0,
+    executor: _Executor = "local",
+    batch_seeds: _BatchSeeds = "auto",
+    ray_address: _RayAddress = None,
+    ray_cpus: _RayCpus = 1.0,
+    ray_gpus: _RayGpus = 0.0,
     run_args: Annotated[str, typer.Option(help="Extra `bipedbench run` flags for new runs.")] = "",
 ) -> None:
     """Run a grid (agents × rewards × backends × robots × seeds) as ROOT/<config>/s<seed> run

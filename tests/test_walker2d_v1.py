@@ -165,23 +165,30 @@ def test_latest_walker2d_is_v2_and_atlas_stays_v0():
     assert "bipedbench/Walker2d-pybullet-v0" in bipedbench.registered_env_ids()
 
 
-@pytest.mark.parametrize("env_id", sorted(k for k in np.load(GOLDEN) if k.endswith("/obs")))
-def test_v0_ids_behave_exactly_as_before_v1(env_id):
-    """The v0 trajectories recorded before v1 existed (same seeds, same random actions)."""
-    data = np.load(GOLDEN)
-    name = env_id.removesuffix("/obs")
-    env = gym.make(f"bipedbench/{name}")
+def replay(env: gym.Env, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Observations and rewards of ``actions`` from reset seed 5, as the goldens were made
+    (each episode end resets with the number of steps so far as the seed)."""
     obs, _ = env.reset(seed=5)
     observations, rewards = [obs], []
-    for a in data["actions"]:
+    for a in actions:
         obs, r, term, trunc, _ = env.step(a)
         observations.append(obs)
         rewards.append(r)
         if term or trunc:
             observations.append(env.reset(seed=len(rewards))[0])
     env.close()
-    np.testing.assert_allclose(np.array(observations), data[f"{name}/obs"], rtol=0, atol=1e-5)
-    np.testing.assert_allclose(np.array(rewards), data[f"{name}/rew"], rtol=0, atol=1e-5)
+    return np.array(observations), np.array(rewards)
+
+
+@pytest.mark.parametrize("env_id", sorted(k for k in np.load(GOLDEN) if k.endswith("/obs")))
+def test_v0_ids_behave_exactly_as_before_v1(env_id):
+    """The v0 trajectories recorded before v1 existed (same seeds, same random actions)."""
+    data = np.load(GOLDEN)
+    name = env_id.removesuffix("/obs")
+    env = gym.make(f"bipedbench/{name}")
+    observations, rewards = replay(env, data["actions"])
+    np.testing.assert_allclose(observations, data[f"{name}/obs"], rtol=0, atol=1e-5)
+    np.testing.assert_allclose(rewards, data[f"{name}/rew"], rtol=0, atol=1e-5)
 
 
 @pytest.mark.parametrize("key", sorted(k for k in np.load(GOLDEN_V1) if k.endswith("/obs")))
@@ -191,17 +198,9 @@ def test_v1_ids_behave_exactly_as_before_v2(key):
     name = key.removesuffix("/obs")
     ranges = "roboschool" if name.endswith("-roboschool") else "paper"
     env = gym.make(f"bipedbench/{name.removesuffix('-roboschool')}", joint_ranges=ranges)
-    obs, _ = env.reset(seed=5)
-    observations, rewards = [obs], []
-    for a in data["actions"]:
-        obs, r, term, trunc, _ = env.step(a)
-        observations.append(obs)
-        rewards.append(r)
-        if term or trunc:
-            observations.append(env.reset(seed=len(rewards))[0])
-    env.close()
-    np.testing.assert_array_equal(np.array(observations), data[f"{name}/obs"])
-    np.testing.assert_array_equal(np.array(rewards), data[f"{name}/rew"])
+    observations, rewards = replay(env, data["actions"])
+    np.testing.assert_array_equal(observations, data[f"{name}/obs"])
+    np.testing.assert_array_equal(rewards, data[f"{name}/rew"])
 
 
 def test_run_records_the_env_version_and_kwargs(tmp_path):

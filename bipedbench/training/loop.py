@@ -252,6 +252,7 @@ class Trainer:
         # own generator, which its checkpoints save instead of torch's global one.
         self.update_generator: torch.Generator | None = None
         self.log_prefix = ""
+        self._eta: LearningEta | None = None  # set by run()
 
     def _check_q_error(self) -> None:
         problems = []
@@ -488,7 +489,7 @@ class Trainer:
 
     def _after_step(self) -> None:
         cfg, st = self.config.train, self.state
-        if st.step == cfg.start_steps and hasattr(self, "_eta"):
+        if st.step == cfg.start_steps and self._eta is not None:
             self._eta.update(st.step)
         if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
             self._evaluate()
@@ -655,8 +656,7 @@ class Trainer:
             )
 
     def _eta_text(self) -> str:
-        eta = getattr(self, "_eta", None)
-        left = None if eta is None else eta.seconds_left(self.state.step)
+        left = None if self._eta is None else self._eta.seconds_left(self.state.step)
         return "" if left is None else f", ETA {left / 60:.0f} min"
 
     def _log_rerun(self, step: int) -> None:
