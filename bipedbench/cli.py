@@ -14,14 +14,18 @@ import json
 import time
 import typing
 from pathlib import Path
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
+from typer.core import TyperCommand
 
-from bipedbench.agents import BUILTIN_AGENTS, agent_registry, get_agent
+from bipedbench.agents import BUILTIN_AGENTS, AgentRegistryError, agent_registry, get_agent
+from bipedbench.backends import BACKENDS
+from bipedbench.rewards.spec import REWARD_SPEC_HELP
+from bipedbench.robots.registry import ROBOTS
 from bipedbench.training.batched import batched_seeds, seed_dir
 from bipedbench.training.config import (
     ConfigError,
@@ -38,9 +42,16 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,
 )
 console = Console()
 _TRAIN = TrainConfig()
+
+# Choices from the registries, so `--help` lists them and a wrong name is rejected by the
+# parser naming the flag; agents stay strings, since plugins load with the registry.
+BackendName = Literal[tuple(BACKENDS.names())]  # type: ignore[valid-type]
+RobotName = Literal[tuple(ROBOTS.names())]  # type: ignore[valid-type]
+_AGENT_HELP = f"A registered agent: {', '.join(BUILTIN_AGENTS)} or a plugin (`bipedbench agents`)."
 
 
 def _fail(message: str, code: int = 1) -> typer.Exit:
@@ -89,10 +100,28 @@ def _agent_fields(cls: type) -> list[tuple[str, str, Any, str]]:
 
 def _agent_flags_epilog() -> str:
     lines = ["Agent hyper-parameters (flags from the agent's config, `bipedbench agents NAME`):"]
-    for name, cls in BUILTIN_AGENTS.items():
+    try:
+        classes = {name: agent_registry().get(name) for name in agent_registry().names()}
+    except AgentRegistryError as exc:  # a broken plugin: list the built-ins and say why
+        classes = dict(BUILTIN_AGENTS)
+        lines.append(f"(plugin agents not listed: {exc})")
+    for name, cls in classes.items():
         flags = ", ".join(f"{flag} {_show(default)}" for flag, _, default, _ in _agent_fields(cls))
         lines.append(f"{name}: {flags}")
     return "\n\n".join(lines)
+
+
+class _RunCommand(TyperCommand):
+    """``run``: its epilog lists every registered agent's flags, plugins included, when the
+    help is shown (the registry loads entry points then, not at import)."""
+
+    @property
+    def epilog(self) -> str:
+        return _agent_flags_epilog()
+
+    @epilog.setter
+    def epilog(self, value: str | None) -> None:
+        pass
 
 
 def parse_agent_flags(args: list[str], agent: str) -> dict[str, str]:
@@ -176,13 +205,13 @@ def agents(
 
 
 @app.command(
+    cls=_RunCommand,
     context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
-    epilog=_agent_flags_epilog(),
 )
 def run(
     ctx: typer.Context,
-    backend: Annotated[str, typer.Option(help="Simulator: pybullet or mujoco.")] = "pybullet",
-    robot: Annotated[str, typer.Option(help="Robot: walker2d or atlas.")] = "walker2d",
+    backend: Annotated[BackendName, typer.Option(help="Simulator.")] = "pybullet",
+    robot: Annotated[RobotName, typer.Option(help="Robot.")] = "walker2d",
     env: Annotated[
         str | None,
         typer.Option(help="Any Gymnasium id with Box spaces, instead of --backend/--robot."),
@@ -200,9 +229,7 @@ def run(
             "(Walker2d v1: paper | roboschool)."
         ),
     ] = None,
-    agent: Annotated[str, typer.Option(help="A registered agent (`bipedbench agents`).")] = (
-        "atd3_rnn"
-    ),
+    agent: Annotated[str, typer.Option(help=_AGENT_HELP)] = "atd3_rnn",
     seed: Annotated[int, typer.Option(help="Random seed.")] = _TRAIN.seed,
     seeds: Annotated[
         str | None,
@@ -219,10 +246,9 @@ def run(
     reward: Annotated[
         str | None,
         typer.Option(
-            help="Training reward spec: paper (default on a robot: r^d − 0.5 + r^s + r^n + "
-            "r^lhs + r^cg), default (r^d; the default with --env), paper_rd (r^d − 0.5, the "
-            "paper's baseline), paper_authors (paper with the authors' r^s), all, or terms "
-            "joined by + from rd, offset, rs, rs_whole, rn, rlhs, rcg, rgs."
+            help="Training reward spec (default: paper on a robot, default with --env; "
+            "paper_rd is the paper's r^d baseline, paper_authors has the authors' r^s; any gait "
+            f"term brings the −0.5 offset): {REWARD_SPEC_HELP}."
         ),
     ] = None,
     out: Annotated[
@@ -247,7 +273,7 @@ def run(
     ] = None,
     device: Annotated[str, typer.Option(help="auto (cuda if available), cpu, cuda[:N].")] = "auto",
     matmul_precision: Annotated[
-        str,
+        Literal["highest", "high", "medium"],
         typer.Option(
             help="highest (fp32, default), high (TF32 on CUDA) or medium (bf16 matmuls on CPUs "
             "with AMX/avx512_bf16; TF32/bf16 on CUDA): faster, less exact (docs/training.md)."
@@ -466,9 +492,10 @@ def _run_batched(
 def eval_(
     run_dir: Annotated[Path, typer.Argument(help="A run directory written by `bipedbench run`.")],
     backend: Annotated[
-        str | None, typer.Option(help="Evaluate on this simulator instead (default: the run's).")
+        BackendName | None,
+        typer.Option(help="Evaluate on this simulator instead (default: the run's)."),
     ] = None,
-    robot: Annotated[str | None, typer.Option(help="Robot (default: the run's).")] = None,
+    robot: Annotated[RobotName | None, typer.Option(help="Robot (default: the run's).")] = None,
     env: Annotated[str | None, typer.Option(help="A Gymnasium id instead.")] = None,
     episodes: Annotated[int, typer.Option(help="Evaluation episodes.")] = 10,
     policy: Annotated[str, typer.Option(help="best (best_policy.pt) or last (checkpoint).")] = (
@@ -653,7 +680,9 @@ def _similarities(run_dirs: list[Path], episodes: int) -> dict[str, dict]:
     return out
 
 
-reproduce_app = typer.Typer(help="Reproduce a paper's experiments with the suite.")
+reproduce_app = typer.Typer(
+    help="Reproduce a paper's experiments with the suite.", rich_markup_mode=None
+)
 app.add_typer(reproduce_app, name="reproduce")
 
 
@@ -683,8 +712,8 @@ _RayGpus = Annotated[float, typer.Option(help="--executor ray: GPUs per task.")]
 
 @reproduce_app.command("paper")
 def reproduce_paper(
-    robot: Annotated[str, typer.Option(help="walker2d or atlas.")] = "walker2d",
-    backend: Annotated[str, typer.Option(help="pybullet or mujoco.")] = "pybullet",
+    robot: Annotated[RobotName, typer.Option(help="Robot.")] = "walker2d",
+    backend: Annotated[BackendName, typer.Option(help="Simulator.")] = "pybullet",
     seeds: Annotated[
         str, typer.Option(help="Number of seeds (5: seeds 0-4), or a list/range: 0,3,7 or 0-4.")
     ] = "5",
@@ -924,7 +953,7 @@ def submit(
     )
 
 
-leaderboard_app = typer.Typer(help="Verify leaderboard submissions.")
+leaderboard_app = typer.Typer(help="Verify leaderboard submissions.", rich_markup_mode=None)
 app.add_typer(leaderboard_app, name="leaderboard")
 
 
@@ -993,10 +1022,13 @@ def rollout(
     run_dir_or_checkpoint: str | None = typer.Argument(
         None, help="A training run directory or checkpoint (else use --policy)."
     ),
-    backend: str | None = typer.Option(
-        None, help="Simulator backend (default: the run's, else mujoco)."
-    ),
-    robot: str | None = typer.Option(None, help="Robot name (default: the run's, else walker2d)."),
+    backend: Annotated[
+        BackendName | None,
+        typer.Option(help="Simulator backend (default: the run's, else mujoco)."),
+    ] = None,
+    robot: Annotated[
+        RobotName | None, typer.Option(help="Robot name (default: the run's, else walker2d).")
+    ] = None,
     episodes: int = typer.Option(1, min=1, help="Episodes, one rerun recording each."),
     rrd: str = typer.Option("rollout.rrd", help="Output .rrd file."),
     seed: int = typer.Option(0, help="Episode i resets with seed + i."),

@@ -54,6 +54,7 @@ def registered_env_ids() -> list[str]:
 class EnvSnapshot:
     """An exact copy of the env's state: the simulator's and the task's."""
 
+    robot: str
     backend: Snapshot
     z0: float
     potential: float
@@ -400,6 +401,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     def snapshot(self) -> EnvSnapshot:
         """An exact copy of the current state (simulator and task); see :meth:`restore`."""
         return EnvSnapshot(
+            robot=self.robot.name,
             backend=self.backend.snapshot(),
             z0=self.task.z0,
             potential=self.task.potential,
@@ -410,8 +412,11 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     def restore(self, snapshot: EnvSnapshot) -> None:
         """Returns to ``snapshot``; the same actions then reproduce the same steps exactly.
 
-        The step counter of Gymnasium's ``TimeLimit`` wrapper is not part of the env.
+        The step counter of Gymnasium's ``TimeLimit`` wrapper is not part of the env. A
+        snapshot of another robot or from another simulator is a ``ValueError``.
         """
+        if snapshot.robot != self.robot.name:
+            raise ValueError(f"cannot restore a {snapshot.robot} snapshot into {self.robot.name}")
         self.backend.restore(snapshot.backend)
         self.task.z0 = snapshot.z0
         self.task.potential = snapshot.potential

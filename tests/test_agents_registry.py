@@ -93,6 +93,17 @@ def test_entry_point_agent_is_loaded_and_listed(plugin_path: Path) -> None:
     assert "tiny" in result.output and "tinyplugin_mod" in result.output
     result = CliRunner().invoke(app, ["agents", "tiny"])
     assert result.exit_code == 0 and "--gain" in result.output and "Policy gain" in result.output
+    result = CliRunner().invoke(app, ["run", "--help"], terminal_width=200)
+    assert result.exit_code == 0 and "tiny: --gain" in result.output, result.output
+
+
+def test_a_broken_plugin_does_not_break_run_help(plugin_path: Path) -> None:
+    install_plugin(plugin_path, "tinybroken", {"tinyb": "tinybroken_mod:Missing"})
+    result = CliRunner().invoke(app, ["run", "--help"], terminal_width=200)
+    assert result.exit_code == 0, result.output
+    text = " ".join(result.output.split())
+    assert "plugin agents not listed: cannot load entry point tinyb" in text
+    assert "td3: --actor-lr" in text
 
 
 def test_entry_point_agent_trains_through_the_cli(plugin_path: Path, tmp_path: Path) -> None:

@@ -276,3 +276,31 @@ def test_ctrl_c_exits_130_with_the_resume_command(tmp_path):
          "--threads", "1", "--no-progress"], capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert resumed.returncode == 0 and "Resuming" in resumed.stdout, resumed.stderr
+
+
+def test_run_help_lists_the_choices_without_type_markers_for_flags():
+    from bipedbench.backends import BACKENDS
+    from bipedbench.rewards.spec import NAMED_SPECS
+    from bipedbench.robots.registry import ROBOTS
+
+    result = runner.invoke(app, ["run", "--help"], terminal_width=200)
+    assert result.exit_code == 0, result.output
+    text = " ".join(result.output.split())
+    assert f"--backend <{'|'.join(BACKENDS.names())}>" in text
+    assert f"--robot <{'|'.join(ROBOTS.names())}>" in text
+    assert "--matmul-precision <highest|high|medium>" in text
+    for name, form in NAMED_SPECS.items():
+        assert f"{name} = {form}" in text
+    assert "td3, atd3, atd3_rnn or a plugin" in text
+    assert "<bool>" not in text and "--progress / --no-progress" in text
+
+
+@pytest.mark.parametrize("command", ["run", "eval", "rollout"])
+def test_a_wrong_backend_or_robot_is_rejected_by_the_parser_naming_the_flag(command, tmp_path):
+    args = [command] if command == "run" else [command, str(tmp_path)]
+    for flag, value, choices in [("--backend", "gazebo", "'mujoco', 'pybullet'"),
+                                 ("--robot", "cassie", "'atlas', 'walker2d'")]:  # fmt: skip
+        result = runner.invoke(app, [*args, flag, value])
+        assert result.exit_code == 2
+        assert f"Invalid value for '{flag}'" in result.output and choices in result.output
+    assert not any(tmp_path.iterdir())

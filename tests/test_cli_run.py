@@ -129,8 +129,8 @@ PENDULUM = ["--env", "Pendulum-v1", "--agent", "td3", *QUICK]
 
 BAD_RUNS = [
     (["--agent", "sac", "--env", "Pendulum-v1"], "unknown agent 'sac'"),
-    (["--backend", "gazebo"], "gazebo" if HAVE_ENVS else "bipedbench.envs"),
-    (["--robot", "cassie"], "cassie" if HAVE_ENVS else "bipedbench.envs"),
+    (["--backend", "gazebo"], "'gazebo' is not one of 'mujoco', 'pybullet'"),
+    (["--robot", "cassie"], "Invalid value for '--robot'"),
     ([*PENDULUM, "--steps", "-5"], "steps must be a positive integer"),
     ([*PENDULUM, "--steps", "0"], "steps must be a positive integer"),
     ([*PENDULUM, "--eval-episodes", "0"], "eval_episodes must be a positive"),
@@ -151,7 +151,7 @@ BAD_RUNS = [
     ([*PENDULUM, "--reward", "no-such-reward-spec+42"], "reward"),
     ([*PENDULUM, "--threads", "0"], "--threads must be positive"),
     ([*PENDULUM, "--threads", "many"], "--threads must be a positive integer or auto"),
-    ([*PENDULUM, "--matmul-precision", "fp16"], "matmul_precision must be one of highest"),
+    ([*PENDULUM, "--matmul-precision", "fp16"], "Invalid value for '--matmul-precision'"),
 ]
 
 

@@ -93,7 +93,10 @@ def test_truncates_at_1000_steps(make_env, env_id, monkeypatch):
         assert trunc == (step == 1000), step
 
 
-@pytest.mark.parametrize("env_id", WALKER_IDS)
+ATLAS_IDS = [bipedbench.env_id("atlas", b) for b in BACKEND_NAMES]
+
+
+@pytest.mark.parametrize("env_id", WALKER_IDS + ATLAS_IDS)
 def test_snapshot_restore_reproduces_next_50_steps(make_env, env_id):
     env = make_env(env_id)
     env.reset(seed=5)
@@ -119,6 +122,25 @@ def test_snapshot_restore_reproduces_next_50_steps(make_env, env_id):
     assert np.abs(after - at_snapshot).max() > 1e-3
     base.restore(snap)
     np.testing.assert_array_equal(base.state.joint_pos, at_snapshot)
+
+
+def test_a_snapshot_of_another_backend_robot_or_server_is_rejected(make_env):
+    walker = {b: make_env(bipedbench.env_id("walker2d", b)).unwrapped for b in BACKEND_NAMES}
+    atlas = {b: make_env(bipedbench.env_id("atlas", b)).unwrapped for b in BACKEND_NAMES}
+    for env in [*walker.values(), *atlas.values()]:
+        env.reset(seed=0)
+    snaps = {b: env.snapshot() for b, env in walker.items()}
+    with pytest.raises(ValueError, match="cannot restore a pybullet snapshot into mujoco"):
+        walker["mujoco"].restore(snaps["pybullet"])
+    with pytest.raises(ValueError, match="cannot restore a mujoco snapshot into pybullet"):
+        walker["pybullet"].restore(snaps["mujoco"])
+    for b in BACKEND_NAMES:
+        with pytest.raises(ValueError, match="cannot restore a walker2d snapshot into atlas"):
+            atlas[b].restore(snaps[b])
+    other = make_env(bipedbench.env_id("walker2d", "pybullet")).unwrapped
+    other.reset(seed=0)
+    with pytest.raises(ValueError, match="only be restored into the env that took it"):
+        other.restore(snaps["pybullet"])
 
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
@@ -147,6 +169,47 @@ def test_same_seed_gives_the_same_first_observation_on_both_backends(make_env, v
         make_env(bipedbench.env_id("walker2d", b, version)).reset(seed=11)[0] for b in BACKEND_NAMES
     ]
     np.testing.assert_allclose(first[0], first[1], atol=1e-6)
+
+
+# Per observation channel: its motion on PyBullet vs MuJoCo, sum|Δpb − Δmj| / sum(|Δpb| + |Δmj|)
+# over 12 ten-step episodes of a constant random action (Δ: change since reset). Equal motion
+# gives 0, a sign flip ≈ 1 and a factor-2 scale ≥ 1/3. Measured at this commit: Walker2d ≤ 0.22
+# on every channel (v1, v2), Atlas ≤ 0.28 except the left ankle's velocity (0.41): the feet of
+# the fused Atlas links make and break contact at different steps on the two simulators.
+MOVING = [0, 3, 5, 7, *range(8, 20)]  # height, velocities, pitch, joints (not the contacts)
+MOTION_TOLERANCE = {"walker2d": {}, "atlas": {19: 0.5}}
+
+
+def _disagreement_in_motion(
+    make_env, robot: str, version: str | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The disagreement per channel, and what it would be with one backend's sign flipped."""
+    num, flipped, den = np.zeros(22), np.zeros(22), np.zeros(22)
+    for action_seed in range(6):
+        action = np.random.default_rng(action_seed).uniform(-1, 1, 6)
+        for reset_seed in (3, 11):
+            moved = []
+            for backend in BACKEND_NAMES:
+                env = make_env(bipedbench.env_id(robot, backend, version))
+                first, _ = env.reset(seed=reset_seed)
+                moved.append(np.array([env.step(action)[0] for _ in range(10)]) - first)
+                env.close()
+            num += np.abs(moved[0] - moved[1]).sum(0)
+            flipped += np.abs(moved[0] + moved[1]).sum(0)
+            den += (np.abs(moved[0]) + np.abs(moved[1])).sum(0)
+    return num / np.maximum(den, 1e-12), flipped / np.maximum(den, 1e-12)
+
+
+@pytest.mark.parametrize(("robot", "version"), [*(("walker2d", v) for v in ("v1", "v2")),
+                                                ("atlas", None)])  # fmt: skip
+def test_backends_agree_in_motion(make_env, robot, version):
+    """The same actions move every observation entry the same way on both simulators (a
+    sign, scale or frame error in one backend's state shows here, not at reset)."""
+    disagreement, flipped = _disagreement_in_motion(make_env, robot, version)
+    for ch in MOVING:
+        limit = MOTION_TOLERANCE[robot].get(ch, 0.3)
+        assert disagreement[ch] <= limit, f"observation {ch}: {disagreement[ch]:.2f} > {limit}"
+        assert flipped[ch] > 0.8, f"observation {ch} hardly moves: the check could not fail"
 
 
 @pytest.mark.parametrize("env_id", WALKER_IDS)

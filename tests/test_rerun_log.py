@@ -187,8 +187,8 @@ def test_cli_writes_rrd_and_png(tmp_path):
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--backend", "gazebo"], "unknown backend 'gazebo'"),
-        (["--robot", "cassie"], "unknown robot 'cassie'"),
+        (["--backend", "gazebo"], "Invalid value for '--backend'"),
+        (["--robot", "cassie"], "'cassie' is not one of 'atlas', 'walker2d'"),
         (["--policy", "smart"], "unknown policy 'smart'"),
         (["--rrd", "/nonexistent-dir/x.rrd"], "does not exist"),
         (["--episodes", "0"], "episodes"),

@@ -48,6 +48,12 @@ ABLATION: tuple[str, ...] = (
 
 _TOKENS = ("rd", "offset", *TERMS, RS_WHOLE)
 _HELP = ", ".join(NAMED_SPECS) + " or terms joined by '+' from " + ", ".join(_TOKENS)
+REWARD_SPEC_HELP = (
+    "; ".join(f"{name} = {form}" for name, form in NAMED_SPECS.items())
+    + "; or terms joined by + from "
+    + ", ".join(_TOKENS)
+)
+"""Every named spec with its explicit form, and the tokens (for ``--help`` texts)."""
 
 
 @dataclass(frozen=True)
