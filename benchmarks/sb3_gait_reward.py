@@ -117,7 +117,9 @@ def main() -> None:
                 if result.mean_return > best["best_return"]:
                     best.update(best_return=result.mean_return, best_step=step,
                                 best_walks=result.walks_fraction)  # fmt: skip
-                print(f"step {step}: {row[1]:.1f} ± {row[2]:.1f}, {result.walks_text()}", flush=True)
+                print(
+                    f"step {step}: {row[1]:.1f} ± {row[2]:.1f}, {result.walks_text()}", flush=True
+                )
             return True
 
     model.learn(total_timesteps=args.steps, callback=Evaluate())

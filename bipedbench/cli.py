@@ -917,11 +917,10 @@ def robustness(
         )
         for b in chosen:
             BACKENDS.get(b)
-        cells, score = run_suite(
-            run_dir, grid, chosen, episodes, config.train.seed if seed is None else seed
-        )
+        seed = config.train.seed if seed is None else seed
+        cells, score = run_suite(run_dir, grid, chosen, episodes, seed)
         meta = {"run_dir": str(run_dir), "suite": suite, "grid": grid, "episodes": episodes,
-                "backends": chosen}  # fmt: skip
+                "backends": chosen, "seed": seed}  # fmt: skip
         table = write_outputs(cells, score, out or run_dir / "robustness", meta)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
@@ -961,16 +960,27 @@ app.add_typer(leaderboard_app, name="leaderboard")
 def leaderboard_verify(
     archive: Annotated[Path, typer.Argument(help="A submission .zip.")],
     episodes: Annotated[int, typer.Option(min=1, help="Re-evaluation episodes per seed.")] = 10,
+    robustness: Annotated[
+        bool,
+        typer.Option(
+            help="Also re-run each claimed robustness grid (slow: the standard suite is 10 "
+            "episodes × 34 cells × 2 simulators per seed) and reject a score off by more than "
+            "0.02."
+        ),
+    ] = False,
 ) -> None:
     """Check a submission without trusting it (schema, hashes, paths, tensors, re-evaluation)."""
     from bipedbench.leaderboard.verify import verify
 
     try:
-        result = verify(archive, episodes)
+        result = verify(archive, episodes, robustness=robustness)
     except (ValueError, OSError) as exc:
         raise _fail(f"rejected: {exc}") from None
     scores = ", ".join(f"s{k} {v:.1f}" for k, v in sorted(result.reevaluated.items()))
     typer.echo(f"verified {archive}: {result.submission['env']['id']}, re-evaluated {scores}")
+    if result.robustness:
+        scores = ", ".join(f"s{k} {v:.3f}" for k, v in sorted(result.robustness.items()))
+        typer.echo(f"robustness re-run: {scores}")
 
 
 @leaderboard_app.command("build")
@@ -980,12 +990,15 @@ def leaderboard_build(
     ),
     out: Annotated[Path, typer.Option(help="Output directory.")] = Path("leaderboard/site"),
     episodes: Annotated[int, typer.Option(min=1, help="Re-evaluation episodes per seed.")] = 10,
+    robustness: Annotated[
+        bool, typer.Option(help="Also re-run every claimed robustness grid (slow).")
+    ] = False,
 ) -> None:
     """Verify every submission and write LEADERBOARD.md, index.html and the figures."""
     from bipedbench.leaderboard.build import build
 
     try:
-        path = build(submissions, out, episodes)
+        path = build(submissions, out, episodes, robustness)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     typer.echo(f"wrote {path}, {out / 'index.html'}")

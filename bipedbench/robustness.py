@@ -24,11 +24,15 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from bipedbench.perturbations import Perturbation
+
+if TYPE_CHECKING:
+    from bipedbench.agents.common import Agent
+    from bipedbench.training.config import EnvConfig
 
 PUSH_STEP = 200
 """Control step of the push in the ``push`` perturbation (3.3 s into a Walker2d episode)."""
@@ -59,18 +63,26 @@ def load_suite(suite: str | Path) -> dict[str, list[float]]:
         data = tomllib.loads(Path(suite).read_text())
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise ValueError(f"cannot read suite {suite}: {exc}") from None
-    grid = data.get("perturbations")
+    return check_grid(data.get("perturbations"), str(suite))
+
+
+def check_grid(grid: Any, where: str) -> dict[str, list[float]]:
+    """``grid`` if it is a non-empty table of known perturbation → list of valid levels (a
+    TOML suite, or a submission's claim); ``ValueError`` naming ``where`` otherwise."""
     if not isinstance(grid, dict) or not grid:
-        raise ValueError(f"{suite}: needs a [perturbations] table of name = [levels]")
+        raise ValueError(f"{where}: needs a [perturbations] table of name = [levels]")
     known = {f.name for f in dataclasses.fields(Perturbation)} - {"push_impulse", "push_steps"}
     for name, levels in grid.items():
         if name not in known | {"push"}:
             raise ValueError(
-                f"{suite}: unknown perturbation {name!r}; known: {sorted(known | {'push'})}"
+                f"{where}: unknown perturbation {name!r}; known: {sorted(known | {'push'})}"
             )
         if not isinstance(levels, list) or not levels:
-            raise ValueError(f"{suite}: {name} needs a list of levels")
-        perturbation(name, levels[0])  # levels are checked by Perturbation itself
+            raise ValueError(f"{where}: {name} needs a list of levels")
+        for level in levels:
+            if isinstance(level, bool) or not isinstance(level, int | float):
+                raise ValueError(f"{where}: {name} level {level!r} is not a number")
+            perturbation(name, level)  # the ranges are checked by Perturbation itself
     return grid
 
 
@@ -96,9 +108,9 @@ class Cell:
 
 def run_suite(run_dir: Path, suite: dict[str, list[float]], backends: list[str], episodes: int,
               seed: int, policy: str = "best") -> tuple[list[Cell], float]:  # fmt: skip
-    """Every cell of ``suite`` on each backend; returns the cells and the robustness score."""
+    """Every cell of ``suite`` on each backend for a run's policy; returns the cells and the
+    robustness score."""
     from bipedbench.training.environment import make_env
-    from bipedbench.training.evaluation import evaluate
     from bipedbench.training.runs import read_run_config, restore_agent
 
     config = read_run_config(run_dir)
@@ -106,31 +118,48 @@ def run_suite(run_dir: Path, suite: dict[str, list[float]], backends: list[str],
         raise ValueError(
             f"{run_dir} trained on --env {config.env.env}: robustness needs a robot env"
         )
+    env = make_env(config.env)
+    try:
+        agent, _ = restore_agent(run_dir, env, policy)
+    finally:
+        env.close()
+    return suite_cells(agent, config.env, suite, backends, episodes, seed)
+
+
+def suite_cells(
+    agent: Agent,
+    env_config: EnvConfig,
+    suite: dict[str, list[float]],
+    backends: list[str],
+    episodes: int,
+    seed: int,
+) -> tuple[list[Cell], float]:
+    """Every cell of ``suite`` on each backend for ``agent``, trained on ``env_config`` (its
+    backend is the training backend); returns the cells and the robustness score."""
+    from bipedbench.training.environment import make_env
+    from bipedbench.training.evaluation import evaluate
+
     cells: list[Cell] = []
     for backend in backends:
         plan = [("none", None)] + [(name, lv) for name, levels in suite.items() for lv in levels]
-        agent = None
         for name, level in plan:
-            kwargs = dict(config.env.env_kwargs)
+            kwargs = dict(env_config.env_kwargs)
             if level is not None:
                 kwargs["perturbation"] = perturbation(name, level)
-            env_config = dataclasses.replace(config.env, backend=backend, env_kwargs=kwargs)
-            env = make_env(env_config)
+            env = make_env(dataclasses.replace(env_config, backend=backend, env_kwargs=kwargs))
             try:
-                if agent is None:
-                    agent, _ = restore_agent(run_dir, env, policy)
                 result = evaluate(agent, env, episodes, seed)
             finally:
                 env.close()
             cells.append(Cell(backend, name, level, result.mean_return, result.std_return,
                               result.walks_fraction))  # fmt: skip
     base = {c.backend: c.mean_return for c in cells if c.perturbation == "none"}
-    train = base.get(config.env.backend or "", next(iter(base.values())))
+    train = base.get(env_config.backend or "", next(iter(base.values())))
     for c in cells:
         c.retained = c.mean_return / base[c.backend] if base[c.backend] else math.nan
         c.retained_train = c.mean_return / train if train else math.nan
     scored = [
-        c for c in cells if not (c.perturbation == "none" and c.backend == config.env.backend)
+        c for c in cells if not (c.perturbation == "none" and c.backend == env_config.backend)
     ]
     score = float(np.mean([min(max(c.retained_train, 0.0), 1.0) for c in scored]))
     return cells, score

@@ -35,9 +35,10 @@ def archive(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("lb")
     runs = [train(root / f"s{seed}", seed) for seed in (0, 1)]
     # seed 1 has been through `bipedbench robustness` (its claim travels with it)
-    (runs[1] / "robustness").mkdir()
-    claim = {"suite": "standard", "episodes": 2, "score": 0.625}
-    (runs[1] / "robustness" / "robustness.json").write_text(json.dumps(claim))
+    (root / "tiny.toml").write_text("[perturbations]\nfriction_scale = [0.5]\n")
+    args = ["robustness", str(runs[1]), "--suite", str(root / "tiny.toml"), "--episodes", "1"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
     out = root / "submission.zip"
     result = runner.invoke(app, ["submit", *map(str, runs), "-o", str(out), "--description", "t"])
     assert result.exit_code == 0, result.output
@@ -64,6 +65,12 @@ def rewrite(src: Path, dst: Path, edit_json=None, edit_files=None, extra=None, f
     return dst
 
 
+def claimed_robustness(archive: Path) -> float:
+    """The score `bipedbench robustness` wrote for seed 1 of the archive's runs."""
+    path = archive.parent / "s1" / "robustness" / "robustness.json"
+    return json.loads(path.read_text())["score"]
+
+
 def test_round_trip_train_submit_verify(archive):
     result = runner.invoke(app, ["leaderboard", "verify", str(archive)])
     assert result.exit_code == 0, result.output
@@ -79,7 +86,10 @@ def test_round_trip_train_submit_verify(archive):
     assert [s["seed"] for s in sub["seeds"]] == [0, 1]
     assert sub["seeds"][0]["best_return"] == max(r for _, r in sub["seeds"][0]["evaluations"])
     assert sub["seeds"][0]["robustness"] is None
-    assert sub["seeds"][1]["robustness"] == {"score": 0.625, "suite": "standard", "episodes": 2}
+    claim = sub["seeds"][1]["robustness"]
+    assert claim == {"score": claimed_robustness(archive), "suite": claim["suite"], "episodes": 1,
+                     "grid": {"friction_scale": [0.5]}, "backends": ["mujoco", "pybullet"],
+                     "seed": 1}  # fmt: skip
 
 
 def _tensor_edit(change):
@@ -202,6 +212,32 @@ def test_submit_refuses_what_cannot_be_submitted(tmp_path):
     assert not (tmp_path / "x.zip").exists()
 
 
+def _shift_robustness(sub):
+    claim = sub["seeds"][1]["robustness"]
+    claim["score"] = (claim["score"] + 0.5) % 1.0
+
+
+def test_robustness_claims_are_re_run_on_request(archive, tmp_path):
+    args = ["leaderboard", "verify", "--episodes", "2"]
+    result = runner.invoke(app, [*args, str(archive), "--robustness"])
+    assert result.exit_code == 0, result.output
+    assert f"robustness re-run: s1 {claimed_robustness(archive):.3f}" in result.output
+    shifted = rewrite(archive, tmp_path / "shifted.zip", edit_json=_shift_robustness)
+    result = runner.invoke(app, [*args, str(shifted)])
+    assert result.exit_code == 0, "without --robustness the claim is taken as claimed"
+    result = runner.invoke(app, [*args, str(shifted), "--robustness"])
+    assert result.exit_code == 1
+    assert "rejected: robustness: seed 1 claims a robustness score of" in result.output
+    unseeded = rewrite(archive, tmp_path / "unseeded.zip",
+                       edit_json=lambda s: s["seeds"][1]["robustness"].pop("seed"))  # fmt: skip
+    result = runner.invoke(app, [*args, str(unseeded), "--robustness"])
+    assert result.exit_code == 1 and "claim does not record its seed" in result.output
+    odd = rewrite(archive, tmp_path / "odd.zip", edit_json=lambda s: s["seeds"][1]["robustness"]
+                  .update(grid={"gravity_scale": [2.0]}))  # fmt: skip
+    result = runner.invoke(app, [*args, str(odd), "--robustness"])
+    assert result.exit_code == 1 and "unknown perturbation 'gravity_scale'" in result.output
+
+
 @pytest.fixture(scope="module")
 def board(archive, tmp_path_factory):
     from bipedbench.leaderboard.build import build
@@ -214,15 +250,26 @@ def board(archive, tmp_path_factory):
     return out
 
 
-def test_build_lists_verified_entries_per_env_and_the_rejected(board):
+def test_build_lists_verified_entries_per_env_and_the_rejected(board, archive):
     text = (board / "LEADERBOARD.md").read_text()
     assert "## bipedbench/Walker2d-mujoco-v2" in text
     assert "| TD3 + r^d + r̂^g (t) | 2 |" in text
-    assert "robustness (claimed)" in text and "| 0.625 (1/2 seeds) |" in text
+    assert f"| {claimed_robustness(archive):.3f} (1/2 seeds, claimed) |" in text
     assert "inflated.zip: re-evaluation: seed 0 claims" in text
     assert "paper: ATD3_RNN" not in text, "the paper's row belongs to the PyBullet Walker2d only"
     assert (board / "interval_estimates.png").stat().st_size > 5_000
     assert (board / "performance_profiles.png").stat().st_size > 5_000
+
+
+def test_build_with_robustness_re_runs_the_claims(archive, tmp_path):
+    from bipedbench.leaderboard.build import build
+
+    (tmp_path / "subs").mkdir()
+    (tmp_path / "subs" / "td3.zip").write_bytes(archive.read_bytes())
+    rewrite(archive, tmp_path / "subs" / "shifted.zip", edit_json=_shift_robustness)
+    text = build(tmp_path / "subs", tmp_path / "site", episodes=2, robustness=True).read_text()
+    assert f"| {claimed_robustness(archive):.3f} (1/2 seeds, re-run) |" in text
+    assert "shifted.zip: robustness: seed 1 claims a robustness score of" in text
 
 
 def _chromium() -> str | None:

@@ -42,7 +42,8 @@ class Entry:
     claimed: np.ndarray  # highest test return per seed, as submitted
     verified: np.ndarray  # per seed, re-evaluated
     walks: list[float | None]
-    robustness: list[float]  # claimed scores of the seeds that have one (not re-run)
+    robustness: list[float]  # scores of the seeds that claim one: re-run, or as claimed
+    robustness_rerun: bool
     wall_time: float | None
     date: str
 
@@ -58,12 +59,15 @@ class Entry:
         return f"{self.env_id}" + (f" ({kwargs})" if kwargs else "")
 
 
-def load_entries(directory: Path, episodes: int = 10) -> tuple[list[Entry], list[str]]:
-    """Verified entries of every submission in ``directory``, and one line per rejection."""
+def load_entries(
+    directory: Path, episodes: int = 10, robustness: bool = False
+) -> tuple[list[Entry], list[str]]:
+    """Verified entries of every submission in ``directory``, and one line per rejection;
+    with ``robustness`` the claimed robustness grids are re-run too."""
     entries, rejected = [], []
     for path in sorted(Path(directory).glob("*.zip")):
         try:
-            result = verify(path, episodes)
+            result = verify(path, episodes, robustness=robustness)
         except ValueError as exc:
             rejected.append(f"{path.name}: {exc}")
             continue
@@ -81,7 +85,12 @@ def load_entries(directory: Path, episodes: int = 10) -> tuple[list[Entry], list
                 claimed=np.array([s["best_return"] for s in seeds]),
                 verified=np.array([result.reevaluated[s["seed"]] for s in seeds]),
                 walks=[s["walks"] for s in seeds],
-                robustness=[s["robustness"]["score"] for s in seeds if s.get("robustness")],
+                robustness=[
+                    result.robustness[s["seed"]] if robustness else s["robustness"]["score"]
+                    for s in seeds
+                    if s.get("robustness")
+                ],
+                robustness_rerun=robustness,
                 wall_time=float(np.mean([s["wall_time"] for s in seeds if s["wall_time"]]))
                 if any(s["wall_time"] for s in seeds)
                 else None,
@@ -122,9 +131,10 @@ def _probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
     return float(metrics.probability_of_improvement(x.reshape(-1, 1), y.reshape(-1, 1)))
 
 
-def build(directory: Path, out: Path, episodes: int = 10) -> Path:
-    """Writes LEADERBOARD.md, index.html and interval_estimates.png into ``out``."""
-    entries, rejected = load_entries(directory, episodes)
+def build(directory: Path, out: Path, episodes: int = 10, robustness: bool = False) -> Path:
+    """Writes LEADERBOARD.md, index.html and interval_estimates.png into ``out``; with
+    ``robustness`` the claimed robustness grids are re-run (slow) and the column says so."""
+    entries, rejected = load_entries(directory, episodes, robustness)
     out.mkdir(parents=True, exist_ok=True)
     tables: dict[str, list[Entry]] = {}
     for e in entries:
@@ -139,7 +149,7 @@ def build(directory: Path, out: Path, episodes: int = 10) -> Path:
         td3 = next((e for e in rows if e.agent == "td3"), None)
         header = ["method", "seeds", "highest test return (claimed)", "re-evaluated",
                   "IQM [95 % CI]", "median", "optimality gap", "P(> TD3)", "walking seeds",
-                  "robustness (claimed)", "steps", "wall time", "date"]  # fmt: skip
+                  "robustness", "steps", "wall time", "date"]  # fmt: skip
         body = []
         for e in rows:
             p, c = point[e.file] * reference, ci[e.file] * reference
@@ -191,7 +201,8 @@ _METHOD_NOTE = (
     "normalised by the table's best seed. One table per env id: scores from different "
     "simulators are never compared. Robustness: the mean `bipedbench robustness` score "
     "(retained return over the standard perturbation grid on both simulators, in [0, 1]) "
-    "of the seeds that report one, as submitted: the verifier does not re-run the grid."
+    "of the seeds that report one: 'claimed' as submitted, 're-run' when the board was built "
+    "with --robustness, which re-measures every claimed grid and rejects a claim off by > 0.02."
 )
 _CSS = (
     "body{font-family:sans-serif;margin:2em;max-width:80em}table{border-collapse:collapse;"
@@ -204,7 +215,8 @@ def _robustness(e: Entry) -> str:
     if not e.robustness:
         return "—"
     mean = float(np.mean(e.robustness))
-    return f"{mean:.3f} ({len(e.robustness)}/{len(e.claimed)} seeds)"
+    how = "re-run" if e.robustness_rerun else "claimed"
+    return f"{mean:.3f} ({len(e.robustness)}/{len(e.claimed)} seeds, {how})"
 
 
 def _mean_sd(x: np.ndarray) -> str:

@@ -74,11 +74,15 @@ def _robustness_claim(run_dir: Path) -> dict[str, Any] | None:
     score = data.get("score")
     if not isinstance(score, int | float) or not 0.0 <= score <= 1.0:
         raise SubmissionError(f"{path}: no robustness score in [0, 1]")
-    return {
+    claim = {
         "score": float(score),
         "suite": str(data.get("suite", "")),
         "episodes": int(data.get("episodes", 0)),
     }
+    # What the verifier needs to re-run the grid (robustness.json files before the seed was
+    # recorded cannot be re-run).
+    claim.update({k: data[k] for k in ("grid", "backends", "seed") if k in data})
+    return claim
 
 
 def make_submission(

@@ -10,7 +10,9 @@ the archive) and its config; every tensor's name, shape and dtype against the ac
 agent builds, and finiteness; then each seed's policy is re-evaluated on the declared env —
 10 deterministic episodes on the suite's evaluation seeds for that seed, as in training — and
 the claim is rejected when the re-evaluated mean return differs from the claimed best by more
-than :data:`TOLERANCE` · |claim| + :data:`TOLERANCE_ABS`.
+than :data:`TOLERANCE` · |claim| + :data:`TOLERANCE_ABS`. On request (``--robustness``), each
+seed's claimed robustness score is re-measured on the grid, simulators, episodes and seed it
+declares, and rejected when off by more than :data:`ROBUSTNESS_TOLERANCE`.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import json
 import math
 import stat
 import zipfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -35,12 +37,18 @@ TOLERANCE_ABS = 10.0
 EPISODES = 10
 
 
+ROBUSTNESS_TOLERANCE = 0.02
+MAX_ROBUSTNESS_EPISODES = 100
+
+
 @dataclass
 class Verified:
-    """A verified submission: its JSON and each seed's re-evaluated mean return."""
+    """A verified submission: its JSON, each seed's re-evaluated mean return and, when the
+    grids were re-run, each claiming seed's re-run robustness score."""
 
     submission: dict[str, Any]
     reevaluated: dict[int, float]
+    robustness: dict[int, float] = field(default_factory=dict)
 
 
 def _fail(check: str, message: str) -> SubmissionError:
@@ -115,9 +123,12 @@ def _check_schema(submission: Any) -> None:
         raise _fail("schema", f"{where}: {e.message}")
 
 
-def verify(path: Path, episodes: int = EPISODES, device: str = "cpu") -> Verified:
+def verify(
+    path: Path, episodes: int = EPISODES, device: str = "cpu", robustness: bool = False
+) -> Verified:
     """Every check of the module docstring; raises :class:`SubmissionError` at the first
-    that fails."""
+    that fails. With ``robustness``, each seed's claimed robustness score is re-measured on
+    its declared grid, backends, episodes and seed (:func:`_rerun_robustness`)."""
     import gymnasium as gym
     import numpy as np
     import torch
@@ -148,7 +159,8 @@ def verify(path: Path, episodes: int = EPISODES, device: str = "cpu") -> Verifie
         made = gym.make(env["id"], **env["kwargs"])
     except (ValueError, TypeError) as exc:
         raise _fail("env", f"cannot make {env['id']} with {env['kwargs']}: {exc}") from None
-    reevaluated = {}
+    reevaluated: dict[int, float] = {}
+    rerun: dict[int, float] = {}
     try:
         obs_dim, act_dim = made.observation_space.shape[0], made.action_space.shape[0]
         for seed in submission["seeds"]:
@@ -188,6 +200,43 @@ def verify(path: Path, episodes: int = EPISODES, device: str = "cpu") -> Verifie
                     f"{result.mean_return:.2f} (allowed ± {allowed:.2f})",
                 )
             reevaluated[int(seed["seed"])] = float(np.float64(result.mean_return))
+            if robustness and seed.get("robustness"):
+                rerun[int(seed["seed"])] = _rerun_robustness(agent, env, seed)
     finally:
         made.close()
-    return Verified(submission, reevaluated)
+    return Verified(submission, reevaluated, rerun)
+
+
+def _rerun_robustness(agent: Any, env: dict[str, Any], seed: dict[str, Any]) -> float:
+    """The seed's robustness grid re-run with its policy; rejects a claim whose score is off
+    by more than :data:`ROBUSTNESS_TOLERANCE`, or that does not say how it was measured."""
+    from bipedbench.backends import BACKENDS
+    from bipedbench.robustness import check_grid, suite_cells
+    from bipedbench.training.config import EnvConfig
+
+    claim = seed["robustness"]
+    missing = [k for k in ("grid", "backends", "seed", "episodes") if k not in claim]
+    if missing:
+        raise _fail(
+            "robustness", f"seed {seed['seed']}'s claim does not record its {', '.join(missing)}"
+        )
+    if not 1 <= claim["episodes"] <= MAX_ROBUSTNESS_EPISODES:
+        raise _fail("robustness", f"episodes must be 1…{MAX_ROBUSTNESS_EPISODES}")
+    unknown = [b for b in claim["backends"] if b not in BACKENDS]
+    if unknown:
+        raise _fail("robustness", f"unknown backend(s) {unknown}")
+    try:
+        grid = check_grid(claim["grid"], "robustness grid")
+    except ValueError as exc:
+        raise _fail("robustness", str(exc)) from None
+    config = EnvConfig(backend=env["backend"], robot=env["robot"], version=env["version"],
+                       env_kwargs=dict(env["kwargs"]))  # fmt: skip
+    _, score = suite_cells(agent, config, grid, claim["backends"], claim["episodes"], claim["seed"])
+    claimed = float(claim["score"])
+    if not abs(score - claimed) <= ROBUSTNESS_TOLERANCE:
+        raise _fail(
+            "robustness",
+            f"seed {seed['seed']} claims a robustness score of {claimed:.3f}, its grid re-run "
+            f"scores {score:.3f} (allowed ± {ROBUSTNESS_TOLERANCE})",
+        )
+    return score
