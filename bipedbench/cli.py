@@ -964,7 +964,7 @@ def leaderboard_verify(
         bool,
         typer.Option(
             help="Also re-run each claimed robustness grid (slow: the standard suite is 10 "
-            "episodes × 34 cells × 2 simulators per seed) and reject a score off by more than "
+            "episodes × 31 cells × 2 simulators per seed) and reject a score off by more than "
             "0.02."
         ),
     ] = False,
