@@ -258,11 +258,11 @@ def reward_table_md(rows: list[MethodRow], robot: str | None = None) -> str:
         name = paper.method_of(r.agent, r.reward)
         ref = reference.get(name or "")
         ref_text = f"{ref[0]:.2f} ± {ref[1]:.2f}" if ref else "—"
-        sd = float(r.best.std()) if len(r.best) > 1 else math.nan
+        spread = f" ± {float(r.best.std()):.1f}" if len(r.best) > 1 else " (one seed)"
         walking = "—" if r.walking_seeds is None else f"{r.walking_seeds}/{len(r.seeds)}"
         lines.append(
             f"| {r.env_id} | {r.label} | {len(r.seeds)} ({r.finished}) | {r.steps:,} "
-            f"| {r.best.mean():.1f} ± {sd:.1f} "
+            f"| {r.best.mean():.1f}{spread} "
             f"| {r.iqm:.1f} [{r.iqm_ci[0]:.1f}, {r.iqm_ci[1]:.1f}] "
             f"| {np.median(r.best):.1f} | {walking} | {ref_text} |"
         )
