@@ -126,20 +126,16 @@ def _window(rows: list[dict[str, str]], i: int) -> int:
     return int(rows[i]["iterations"]) - (int(rows[i - 1]["iterations"]) if i else 0)
 
 
-SB3_WORKER = """
-import sys, numpy as np, torch, gymnasium as gym
-from stable_baselines3 import TD3
-from stable_baselines3.common.noise import NormalActionNoise
+WHOLE_MACHINE_ENV = "v2"
+SB3_WORKER = f"""
+import sys, torch, gymnasium as gym
 import bipedbench
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+from sb3_protocol import sb3_td3
 torch.set_num_threads(1)
 seed, steps = int(sys.argv[1]), int(sys.argv[2])
-env = gym.make("bipedbench/Walker2d-pybullet-v1")
-n = env.action_space.shape[0]
-TD3("MlpPolicy", env, learning_rate=1e-3, buffer_size=1_000_000, learning_starts=steps // 4,
-    batch_size=100, tau=0.005, gamma=0.99, train_freq=(1, "episode"), gradient_steps=-1,
-    action_noise=NormalActionNoise(np.zeros(n), 0.1 * np.ones(n)), policy_delay=2,
-    target_policy_noise=0.2, target_noise_clip=0.5, policy_kwargs={"net_arch": [400, 300]},
-    seed=seed, device="cpu").learn(total_timesteps=steps)
+env = gym.make("bipedbench/Walker2d-pybullet-{WHOLE_MACHINE_ENV}")
+sb3_td3(env, seed, steps // 4).learn(total_timesteps=steps)
 """
 
 
@@ -154,7 +150,8 @@ def whole_machine(n: int, steps: int, cores: int) -> list[tuple[str, float]]:
 
     root = Path(tempfile.mkdtemp(prefix="whole_machine_"))
     run = [sys.executable, "-m", "bipedbench.cli", "run", "--backend", "pybullet", "--agent"]
-    run += ["td3", "--reward", "default", "--steps", str(steps), "--start-steps"]
+    run += ["td3", "--env-version", WHOLE_MACHINE_ENV, "--reward", "default", "--steps"]
+    run += [str(steps), "--start-steps"]
     run += [str(steps // 4), "--eval-every", str(10 * steps), "--eval-episodes", "1"]
     run += ["--threads", "1", "--no-progress"]
 

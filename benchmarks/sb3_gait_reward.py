@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -35,6 +36,9 @@ import torch
 import bipedbench
 from bipedbench.training.evaluation import evaluate
 from bipedbench.wrappers import GaitReward
+
+sys.path.insert(0, str(Path(__file__).parent))
+from sb3_protocol import sb3_td3
 
 
 class SB3Policy:
@@ -47,34 +51,6 @@ class SB3Policy:
 
     def act(self, window: np.ndarray) -> np.ndarray:
         return self.model.predict(np.asarray(window)[-1], deterministic=True)[0]
-
-
-def paper_td3(env: gym.Env, seed: int, start_steps: int):
-    """SB3 TD3 with bipedbench's TD3 defaults and training protocol."""
-    from stable_baselines3 import TD3
-    from stable_baselines3.common.noise import NormalActionNoise
-
-    n = env.action_space.shape[0]
-    return TD3(
-        "MlpPolicy",
-        env,
-        learning_rate=1e-3,
-        buffer_size=1_000_000,
-        learning_starts=start_steps,
-        batch_size=100,
-        tau=0.005,
-        gamma=0.99,
-        train_freq=(1, "episode"),
-        gradient_steps=-1,
-        action_noise=NormalActionNoise(np.zeros(n), 0.1 * np.ones(n)),
-        policy_delay=2,
-        target_policy_noise=0.2,
-        target_noise_clip=0.5,
-        policy_kwargs={"net_arch": [400, 300]},
-        seed=seed,
-        device="cpu",
-        verbose=0,
-    )
 
 
 def main() -> None:
@@ -97,7 +73,7 @@ def main() -> None:
     env = GaitReward(gym.make(env_id), spec=args.reward)
     env.reset(seed=args.seed)
     eval_env = gym.make(env_id)
-    model = paper_td3(env, args.seed, args.start_steps)
+    model = sb3_td3(env, args.seed, args.start_steps)
     config = {**vars(args), "out": str(args.out), "env_id": env_id, "library": "sb3"}
     (args.out / "config.json").write_text(json.dumps(config, indent=2) + "\n")
     log = (args.out / "evaluations.csv").open("w", newline="")

@@ -35,12 +35,12 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
 from isolated_update import update_flops, update_rate
 from results_file import update_results
+from sb3_protocol import sb3_td3
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"
 MAX_DRIFT = 0.10
@@ -150,8 +150,6 @@ def run_bipedbench(c: Candidate, start: int, learn: int, seed: int) -> Measure:
 def run_sb3(c: Candidate, start: int, learn: int, seed: int) -> Measure:
     """Stable-Baselines3 TD3 with bipedbench's protocol."""
     import gymnasium as gym
-    from stable_baselines3 import TD3
-    from stable_baselines3.common.noise import NormalActionNoise
 
     import bipedbench  # noqa: F401  (registers the env)
 
@@ -160,27 +158,7 @@ def run_sb3(c: Candidate, start: int, learn: int, seed: int) -> Measure:
     torch.set_float32_matmul_precision("highest")
 
     env = gym.make(ENV_ID)
-    act_dim = env.action_space.shape[0]
-    model = TD3(
-        "MlpPolicy",
-        env,
-        learning_rate=1e-3,
-        buffer_size=1_000_000,
-        learning_starts=start,
-        batch_size=100,
-        tau=0.005,
-        gamma=0.99,
-        train_freq=(1, "episode"),
-        gradient_steps=-1,
-        action_noise=NormalActionNoise(np.zeros(act_dim), 0.1 * np.ones(act_dim)),
-        policy_delay=2,
-        target_policy_noise=0.2,
-        target_noise_clip=0.5,
-        policy_kwargs={"net_arch": [400, 300]},
-        seed=seed,
-        device="cpu",
-        verbose=0,
-    )
+    model = sb3_td3(env, seed, start)
     m = Measure()
     train = model.train
 

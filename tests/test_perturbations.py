@@ -150,35 +150,17 @@ def test_a_push_adds_its_impulse_to_the_robots_forward_momentum(backend):
     assert momenta[-10.0] - momenta[0.0] == pytest.approx(-10.0, rel=0.03)
 
 
-def _momentum_after_push(impulse: float, divisions: int) -> np.ndarray:
-    """The robot's (x, z) momentum one control step after ``impulse`` N s along +x, in zero
-    gravity from rest, with MuJoCo's time step divided by ``divisions``; the push is the
-    backend's own (its first physics step's force), spread over ``divisions`` finer steps."""
-    env = make("mujoco")
-    env.reset(seed=0)
-    b = env.backend
-    model, data = b._model, b._data
-    model.opt.gravity[:] = 0.0
-    data.qvel[:] = 0.0
-    model.opt.timestep = env.robot.physics_dt / divisions
-    mujoco.mj_forward(model, data)
-    for k in range(env.robot.substeps * divisions):
-        data.xfrc_applied[b._torso, 0] = impulse / env.robot.physics_dt if k < divisions else 0.0
-        mujoco.mj_step(model, data)
-    mujoco.mj_forward(model, data)
-    mujoco.mj_subtreeVel(model, data)
-    return data.subtree_linvel[b._torso][[0, 2]] * model.body_subtreemass[b._torso]
-
-
 def test_a_strong_push_gains_momentum_error_from_the_time_step_not_from_the_push():
     """A pure +x push of 30 N s sets the torso spinning at ≈ 17 rad/s; MuJoCo's semi-implicit
     Euler step at the env's 4.1 ms then does not conserve the robot's linear momentum (≈ 25 N s
     along x and ≈ −31 N s along z one control step later). The error is the integrator's: it
     shrinks with the time step, to the exact impulse and no vertical momentum."""
-    coarse, fine = _momentum_after_push(30.0, 1), _momentum_after_push(30.0, 100)
+    from benchmarks.push_momentum import mujoco_momentum
+
+    coarse, fine = mujoco_momentum(30.0, 1), mujoco_momentum(30.0, 100)
     assert abs(coarse[0] - 30.0) > 3.0 and abs(coarse[1]) > 20.0
     assert fine[0] == pytest.approx(30.0, rel=0.005) and abs(fine[1]) < 0.5
-    assert abs(_momentum_after_push(30.0, 10)[1]) < abs(coarse[1]) / 5
+    assert abs(mujoco_momentum(30.0, 10)[1]) < abs(coarse[1]) / 5
 
 
 def test_bad_perturbations_are_clear_errors():
