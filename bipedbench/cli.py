@@ -615,12 +615,17 @@ def analyze(
         env.close()
     target = out or run_dir / "analysis"
     target.mkdir(parents=True, exist_ok=True)
+    from bipedbench.training.runs import policy_step
+
     data = {
         "run_dir": str(run_dir),
         "env": env.spec.id if env.spec else "",
         "policy": policy,
+        "policy_step": policy_step(run_dir, policy),
         "episodes": episodes,
         "seed": seed,
+        "reference": str(reference) if reference else "packaged",
+        "speed": speed,
         "mean_length": float(np.mean([e.n_steps for e in eps])),
         **result.to_dict(),
     }
@@ -663,10 +668,27 @@ def report(
 
 
 def _similarities(run_dirs: list[Path], episodes: int) -> dict[str, dict]:
-    """``bipedbench analyze`` of each run (best policy), keyed by run directory."""
+    """``bipedbench analyze`` of each run (best policy), keyed by run directory; an analysis
+    already in ``RUN/analysis`` of the same best policy, episodes and reference is reused
+    (rollouts are deterministic: it would come out the same)."""
+    from bipedbench.training.runs import policy_step
+
     out = {}
     for run_dir in run_dirs:
         analysis = run_dir / "analysis" / "gait_similarity.json"
+        if analysis.is_file():
+            done = json.loads(analysis.read_text())
+            wanted = {
+                "policy": "best",
+                "policy_step": policy_step(run_dir, "best"),
+                "episodes": episodes,
+                "seed": 0,
+                "reference": "packaged",
+                "speed": "Free",
+            }
+            if all(done.get(k) == v for k, v in wanted.items()):
+                out[str(run_dir)] = done
+                continue
         analyze(
             run_dir,
             episodes=episodes,

@@ -134,6 +134,14 @@ def test_cli_analyze_writes_the_report(tmp_path):
     assert data["episodes"] == 2 and data["env"] == "bipedbench/Walker2d-mujoco-v2"
     assert set(data["joints"]) == set(JOINTS) and "cadence_steps_per_min" in data
     assert (run / "analysis" / "gait_curves.png").stat().st_size > 10_000
+    assert data["policy_step"] == 200 and data["reference"] == "packaged"
+    # A report reuses an analysis of the same policy and episodes, and redoes another.
+    report = ["report", str(run), "--similarity", "--out", str(tmp_path / "rep")]
+    mtime = (run / "analysis" / "gait_similarity.json").stat().st_mtime_ns
+    assert runner.invoke(app, [*report, "--episodes", "2"]).exit_code == 0
+    assert (run / "analysis" / "gait_similarity.json").stat().st_mtime_ns == mtime
+    assert runner.invoke(app, [*report, "--episodes", "1"]).exit_code == 0
+    assert json.loads((run / "analysis" / "gait_similarity.json").read_text())["episodes"] == 1
     pendulum = tmp_path / "pendulum"
     args = ["run", "--env", "Pendulum-v1", "--agent", "td3", "--hidden-sizes", "8,8"]
     args += ["--steps", "200", "--start-steps", "200", "--eval-every", "200"]

@@ -121,6 +121,15 @@ def load_policy(run_dir: Path, which: str | Path) -> tuple[dict[str, Any], int]:
     raise ValueError(f"policy must be 'best' or 'last', got {which!r}")
 
 
+def policy_step(run_dir: Path, which: str) -> int:
+    """The training step of a run's ``best`` policy or ``last`` checkpoint (metadata only)."""
+    if which == "best":
+        return int(read_json(Path(run_dir) / "best_policy.json")["step"])
+    if which == "last":
+        return int(read_json(Path(run_dir) / "checkpoints" / "latest.json")["step"])
+    raise ValueError(f"policy must be 'best' or 'last', got {which!r}")
+
+
 def restore_agent(
     run_dir: Path, env: gym.Env, which: str | Path = "best", device: str = "cpu"
 ) -> tuple[Agent, int]:
