@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 
@@ -20,7 +19,6 @@ SMALL_NETS = {
     "atd3_rnn": ["--actor-gru", "16", "--actor-hidden", "16", "--critic-gru", "16"],
 }
 SMALL_NETS["atd3_rnn"] += ["--critic-action", "8", "--critic-hidden", "16"]
-HAVE_ENVS = importlib.util.find_spec("bipedbench.envs") is not None
 
 
 def bipedbench(*args: str) -> tuple[int, str]:
@@ -73,7 +71,6 @@ def test_run_on_gymnasium_walker2d_logs_reward_terms(tmp_path: Path) -> None:
 BACKEND_ROBOT = [(b, r) for b in ("pybullet", "mujoco") for r in ("walker2d", "atlas")]
 
 
-@pytest.mark.skipif(not HAVE_ENVS, reason="bipedbench.envs (the robot environments) not merged yet")
 @pytest.mark.parametrize("agent", ["td3", "atd3", "atd3_rnn"])
 @pytest.mark.parametrize(("backend", "robot"), BACKEND_ROBOT)
 def test_run_on_every_backend_and_robot(
