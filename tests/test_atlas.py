@@ -276,3 +276,33 @@ def test_fusing_the_locked_bodies_changes_no_dynamics():
         np.testing.assert_allclose(nearest[3], pos, atol=1e-9, err_msg=link)
         if kind != mujoco.mjtGeom.mjGEOM_SPHERE:  # a sphere's orientation is immaterial
             np.testing.assert_allclose(nearest[4], mat, atol=1e-9, err_msg=link)
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_applied_torques_follow_the_pd_law_and_effort_limits(backend):
+    """τ = clip(kp (target − q) − kd q̇, ±effort), target = mid + a · half, read back from each
+    simulator. One physics step per control step, so the state before a step is the one the
+    PD law sees; random actions saturate some joints and leave others inside the limits."""
+    import dataclasses
+
+    robot = dataclasses.replace(ATLAS, control_dt=ATLAS.physics_dt, substeps=1)
+    kp, kd, effort = (
+        np.array([getattr(a, k) for a in ATLAS.actuators]) for k in ("kp", "kd", "effort")
+    )
+    mid, half = robot.joint_range_scale()
+    sim = make_backend(backend, robot)
+    try:
+        state = sim.reset(mid.copy())
+        rng = np.random.default_rng(0)
+        saturated = inside = 0
+        for k in range(30):
+            q, qd = state.joint_pos.copy(), state.joint_vel.copy()
+            action = rng.uniform(-0.05, 0.05, 6) if k % 2 else rng.uniform(-1, 1, 6)
+            state = sim.step(action)
+            law = kp * (mid + action * half - q) - kd * qd
+            np.testing.assert_allclose(state.joint_torque, np.clip(law, -effort, effort), atol=1e-9)
+            saturated += int((np.abs(law) > effort).sum())
+            inside += int((np.abs(law) < effort).sum())
+        assert saturated > 50 and inside > 50, (saturated, inside)
+    finally:
+        sim.close()
