@@ -615,17 +615,10 @@ def analyze(
         env.close()
     target = out or run_dir / "analysis"
     target.mkdir(parents=True, exist_ok=True)
-    from bipedbench.training.runs import policy_step
-
     data = {
         "run_dir": str(run_dir),
         "env": env.spec.id if env.spec else "",
-        "policy": policy,
-        "policy_step": policy_step(run_dir, policy),
-        "episodes": episodes,
-        "seed": seed,
-        "reference": str(reference) if reference else "packaged",
-        "speed": speed,
+        **_analysis_settings(run_dir, policy, episodes, seed, reference, speed),
         "mean_length": float(np.mean([e.n_steps for e in eps])),
         **result.to_dict(),
     }
@@ -667,25 +660,32 @@ def report(
     typer.echo(f"wrote {path} and {out / 'learning_curves.png'}")
 
 
+def _analysis_settings(
+    run_dir: Path, policy: str, episodes: int, seed: int, reference: Path | None, speed: str
+) -> dict[str, Any]:
+    """What an analysis depends on, as ``gait_similarity.json`` records it."""
+    from bipedbench.training.runs import policy_step
+
+    return {
+        "policy": policy,
+        "policy_step": policy_step(run_dir, policy),
+        "episodes": episodes,
+        "seed": seed,
+        "reference": str(reference) if reference else "packaged",
+        "speed": speed,
+    }
+
+
 def _similarities(run_dirs: list[Path], episodes: int) -> dict[str, dict]:
     """``bipedbench analyze`` of each run (best policy), keyed by run directory; an analysis
     already in ``RUN/analysis`` of the same best policy, episodes and reference is reused
     (rollouts are deterministic: it would come out the same)."""
-    from bipedbench.training.runs import policy_step
-
     out = {}
     for run_dir in run_dirs:
         analysis = run_dir / "analysis" / "gait_similarity.json"
         if analysis.is_file():
             done = json.loads(analysis.read_text())
-            wanted = {
-                "policy": "best",
-                "policy_step": policy_step(run_dir, "best"),
-                "episodes": episodes,
-                "seed": 0,
-                "reference": "packaged",
-                "speed": "Free",
-            }
+            wanted = _analysis_settings(run_dir, "best", episodes, 0, None, "Free")
             if all(done.get(k) == v for k, v in wanted.items()):
                 out[str(run_dir)] = done
                 continue

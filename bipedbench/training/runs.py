@@ -113,8 +113,7 @@ def load_policy(run_dir: Path, which: str | Path) -> tuple[dict[str, Any], int]:
         meta = read_json(which.with_suffix(".json"))
         return load_tensors(which)["agent"], int(meta["step"])
     if which == "best":
-        info = read_json(run_dir / "best_policy.json")
-        return load_tensors(run_dir / "best_policy.pt")["agent"], int(info["step"])
+        return load_tensors(run_dir / "best_policy.pt")["agent"], policy_step(run_dir, "best")
     if which == "last":
         tensors, meta = load_checkpoint(run_dir)
         return tensors["agent"], int(meta["step"])
