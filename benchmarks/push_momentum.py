@@ -17,7 +17,7 @@ import numpy as np
 
 import bipedbench
 
-IMPULSES = (10.0, 30.0, 60.0)
+IMPULSES = (5.0, 10.0, 15.0, 30.0, 60.0)
 DIVISIONS = (1, 10, 100)
 
 

@@ -911,7 +911,11 @@ def parse_seeds(text: str) -> list[int]:
 def robustness(
     run_dir: Annotated[Path, typer.Argument(help="A run directory written by `bipedbench run`.")],
     suite: Annotated[
-        str, typer.Option(help="standard, or a TOML file with a [perturbations] table.")
+        str,
+        typer.Option(
+            help="standard (= standard-v2), standard-v1, or a TOML file with a [perturbations] "
+            "table (bipedbench/robustness.py: SUITES)."
+        ),
     ] = "standard",
     backends: Annotated[
         str | None, typer.Option(help="Comma-separated (default: the run's, then the other).")
@@ -925,7 +929,7 @@ def robustness(
     """The run's best policy under a grid of perturbations on both simulators: robustness.csv,
     robustness.md, robustness.png and the robustness score (bipedbench/robustness.py)."""
     from bipedbench.backends import BACKENDS
-    from bipedbench.robustness import load_suite, run_suite, write_outputs
+    from bipedbench.robustness import load_suite, run_suite, suite_name, write_outputs
     from bipedbench.training.runs import read_run_config
 
     try:
@@ -941,8 +945,8 @@ def robustness(
             BACKENDS.get(b)
         seed = config.train.seed if seed is None else seed
         cells, score = run_suite(run_dir, grid, chosen, episodes, seed)
-        meta = {"run_dir": str(run_dir), "suite": suite, "grid": grid, "episodes": episodes,
-                "backends": chosen, "seed": seed}  # fmt: skip
+        meta = {"run_dir": str(run_dir), "suite": suite_name(suite), "grid": grid,
+                "episodes": episodes, "backends": chosen, "seed": seed}  # fmt: skip
         table = write_outputs(cells, score, out or run_dir / "robustness", meta)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None

@@ -1,7 +1,8 @@
 """``bipedbench robustness``: a trained policy under perturbations, on both simulators.
 
-A **suite** is a grid: perturbation → levels (:data:`STANDARD`, or a TOML file with one
-``name = [levels]`` line per perturbation under ``[perturbations]``, names as in
+A **suite** is a grid: perturbation → levels (a named, versioned suite of :data:`SUITES`,
+or a TOML file with one ``name = [levels]`` line per perturbation under ``[perturbations]``,
+names as in
 :class:`bipedbench.perturbations.Perturbation`, plus ``push`` for an impulse in N s at
 :data:`PUSH_STEP`). Every cell — (backend, perturbation, level), and the unperturbed cell of
 each backend — is evaluated exactly like ``bipedbench eval``: the run's best policy, ``episodes``
@@ -37,7 +38,7 @@ if TYPE_CHECKING:
 PUSH_STEP = 200
 """Control step of the push in the ``push`` perturbation (3.3 s into a Walker2d episode)."""
 
-STANDARD: dict[str, list[float]] = {
+_STANDARD_V1: dict[str, list[float]] = {
     "mass_scale": [0.8, 0.9, 1.1, 1.2],
     "torso_mass_scale": [0.5, 1.5, 2.0],
     "friction_scale": [0.25, 0.5, 1.5],
@@ -48,13 +49,51 @@ STANDARD: dict[str, list[float]] = {
     "action_noise": [0.05, 0.1, 0.2],
     "action_latency": [1, 2, 3],
 }
-"""The standard suite: each perturbation at 3–4 levels around none."""
+
+SUITES: dict[str, dict[str, list[float]]] = {
+    # ±30 and ±60 N s pushes: at the envs' 4.1 ms physics step the spinning torso turns part of
+    # such a push into vertical momentum (benchmarks/push_momentum.py), so these cells measure
+    # a violent shove as each simulator integrates it, not a known impulse.
+    "standard-v1": _STANDARD_V1,
+    # Pushes of ±5 and ±10 N s, which both simulators deliver within 2 % along x.
+    "standard-v2": {**_STANDARD_V1, "push": [-10.0, -5.0, 5.0, 10.0]},
+}
+"""The named suites: each perturbation at 3–4 levels around none (31 cells per simulator).
+A name's grid never changes; a new grid gets a new version."""
+
+SUITE_ALIASES = {"standard": "standard-v2"}
+"""Unversioned names and the suite they stand for (outputs record the versioned name)."""
+
+STANDARD = SUITES[SUITE_ALIASES["standard"]]
+"""The latest standard suite."""
+
+
+def suite_name(suite: str | Path) -> str:
+    """The versioned name of a named suite (``standard`` → ``standard-v2``), else ``suite``."""
+    return SUITE_ALIASES.get(str(suite), str(suite))
+
+
+def grid_name(grid: dict[str, list[float]]) -> str:
+    """The named suite whose grid is ``grid`` (levels compared as numbers), else ``custom``."""
+    for name, known in SUITES.items():
+        if {k: [float(x) for x in v] for k, v in grid.items()} == {
+            k: [float(x) for x in v] for k, v in known.items()
+        }:
+            return name
+    return "custom"
 
 
 def load_suite(suite: str | Path) -> dict[str, list[float]]:
-    """``"standard"`` or a TOML file's ``[perturbations]`` table; bad names raise ``ValueError``."""
-    if str(suite) == "standard":
-        return dict(STANDARD)
+    """A named suite (:data:`SUITES`, :data:`SUITE_ALIASES`) or a TOML file's
+    ``[perturbations]`` table; bad names raise ``ValueError``."""
+    name = suite_name(suite)
+    if name in SUITES:
+        return {k: list(v) for k, v in SUITES[name].items()}
+    if Path(suite).suffix != ".toml" and not Path(suite).exists():
+        raise ValueError(
+            f"unknown suite {str(suite)!r}: a TOML file, or one of "
+            f"{sorted([*SUITES, *SUITE_ALIASES])}"
+        )
     try:
         import tomllib
     except ImportError:  # Python 3.10
@@ -175,8 +214,8 @@ def write_outputs(cells: list[Cell], score: float, out: Path, meta: dict[str, An
         writer.writerows(dataclasses.asdict(c) for c in cells)
     (out / "robustness.json").write_text(json.dumps({**meta, "score": score}, indent=2) + "\n")
     lines = [
-        f"Robustness score {score:.3f} (mean retained return, clipped to [0, 1], vs the "
-        "unperturbed return on the training backend).",
+        f"Robustness score {score:.3f} on suite {meta.get('suite', 'custom')} (mean retained "
+        "return, clipped to [0, 1], vs the unperturbed return on the training backend).",
         "",
         "| backend | perturbation | level | return | walks | retained (same backend) |",
         "|---|---|---:|---:|---:|---:|",

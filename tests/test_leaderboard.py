@@ -254,7 +254,7 @@ def test_build_lists_verified_entries_per_env_and_the_rejected(board, archive):
     text = (board / "LEADERBOARD.md").read_text()
     assert "## bipedbench/Walker2d-mujoco-v2" in text
     assert "| TD3 + r^d + r̂^g (t) | 2 |" in text
-    assert f"| {claimed_robustness(archive):.3f} (1/2 seeds, claimed) |" in text
+    assert f"| {claimed_robustness(archive):.3f} (1/2 seeds, custom, claimed) |" in text
     assert "inflated.zip: re-evaluation: seed 0 claims" in text
     assert "paper: ATD3_RNN" not in text, "the paper's row belongs to the PyBullet Walker2d only"
     assert (board / "interval_estimates.png").stat().st_size > 5_000
@@ -268,7 +268,7 @@ def test_build_with_robustness_re_runs_the_claims(archive, tmp_path):
     (tmp_path / "subs" / "td3.zip").write_bytes(archive.read_bytes())
     rewrite(archive, tmp_path / "subs" / "shifted.zip", edit_json=_shift_robustness)
     text = build(tmp_path / "subs", tmp_path / "site", episodes=2, robustness=True).read_text()
-    assert f"| {claimed_robustness(archive):.3f} (1/2 seeds, re-run) |" in text
+    assert f"| {claimed_robustness(archive):.3f} (1/2 seeds, custom, re-run) |" in text
     assert "shifted.zip: robustness: seed 1 claims a robustness score of" in text
 
 
@@ -301,3 +301,22 @@ def test_the_board_renders_in_headless_chromium(board, tmp_path):
     done = subprocess.run([*flags, f"--screenshot={shot}", "--window-size=1400,900", page],
                           capture_output=True, text=True, timeout=120)  # fmt: skip
     assert done.returncode == 0 and shot.stat().st_size > 10_000, done.stderr[-2000:]
+
+
+def test_the_robustness_column_names_the_suite_and_never_averages_across_suites():
+    import numpy as np
+
+    from bipedbench.leaderboard.build import Entry, _robustness, _suite
+    from bipedbench.robustness import SUITES
+
+    assert _suite({"grid": SUITES["standard-v1"]}) == "standard-v1"
+    assert _suite({"grid": {"mass_scale": [1.2]}}) == "custom"
+    assert _suite({"suite": "standard"}) == "standard-v2", "an old claim without its grid"
+    entry = Entry(file="x.zip", env_id="e", env_kwargs={}, agent="td3", reward="rd",
+                  description="", steps=1, claimed=np.array([1.0, 1.0]),
+                  verified=np.array([1.0, 1.0]), walks=[None, None], robustness=[0.5, 0.7],
+                  robustness_rerun=False, robustness_suites=["standard-v2", "standard-v2"],
+                  wall_time=None, date="")  # fmt: skip
+    assert _robustness(entry) == "0.600 (2/2 seeds, standard-v2, claimed)"
+    entry.robustness_suites = ["standard-v1", "standard-v2"]
+    assert _robustness(entry) == "— (seeds on different suites: standard-v1, standard-v2)"

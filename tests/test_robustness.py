@@ -9,7 +9,14 @@ import pytest
 from typer.testing import CliRunner
 
 from bipedbench.cli import app
-from bipedbench.robustness import STANDARD, load_suite, perturbation
+from bipedbench.robustness import (
+    STANDARD,
+    SUITES,
+    grid_name,
+    load_suite,
+    perturbation,
+    suite_name,
+)
 
 runner = CliRunner()
 
@@ -49,8 +56,48 @@ def test_a_custom_suite_on_both_backends(trained, tmp_path):
     assert (tmp_path / "r" / "robustness.png").stat().st_size > 10_000
 
 
+def test_named_suites_are_versioned_and_frozen():
+    """A suite's name never changes its grid (like an env id): `standard` is the latest
+    version, outputs record the versioned name, and a grid is recognised by its levels."""
+    assert load_suite("standard") == STANDARD == SUITES["standard-v2"]
+    assert suite_name("standard") == "standard-v2" and suite_name("x.toml") == "x.toml"
+    v1, v2 = SUITES["standard-v1"], SUITES["standard-v2"]
+    assert v1["push"] == [-60.0, -30.0, 30.0, 60.0] and v2["push"] == [-10.0, -5.0, 5.0, 10.0]
+    assert {k: v for k, v in v1.items() if k != "push"} == {
+        k: v for k, v in v2.items() if k != "push"
+    }
+    assert v1 == {
+        "mass_scale": [0.8, 0.9, 1.1, 1.2],
+        "torso_mass_scale": [0.5, 1.5, 2.0],
+        "friction_scale": [0.25, 0.5, 1.5],
+        "motor_scale": [0.6, 0.8, 1.2],
+        "slope_deg": [-5.0, -2.5, 2.5, 5.0],
+        "push": [-60.0, -30.0, 30.0, 60.0],
+        "obs_noise": [0.01, 0.05, 0.1],
+        "action_noise": [0.05, 0.1, 0.2],
+        "action_latency": [1, 2, 3],
+    }
+    assert sum(map(len, v2.values())) == 30, "30 perturbed cells + none, per simulator"
+    assert grid_name(load_suite("standard-v1")) == "standard-v1"
+    assert grid_name({**v2, "push": [5, 10]}) == "custom"
+    with pytest.raises(ValueError, match="unknown suite 'standard-v9'"):
+        load_suite("standard-v9")
+
+
+@pytest.mark.parametrize("backend", ["mujoco", "pybullet"])
+def test_standard_v2_pushes_deliver_their_impulse(backend):
+    """Every push of standard-v2 gives the robot its impulse along x within 2 % one control
+    step later, at the env's own time step (zero gravity, from rest); standard-v1's 30 N s
+    does not (the integrator error of benchmarks/push_momentum.py), which is why v2 exists."""
+    from benchmarks.push_momentum import mujoco_momentum, pybullet_momentum
+
+    momentum = (lambda j: mujoco_momentum(j, 1)) if backend == "mujoco" else pybullet_momentum
+    for level in {abs(x) for x in SUITES["standard-v2"]["push"]}:
+        assert momentum(level)[0] == pytest.approx(level, rel=0.02)
+    assert abs(momentum(30.0)[0] - 30.0) > 0.1 * 30.0
+
+
 def test_suites_and_cells_are_checked(tmp_path):
-    assert load_suite("standard") == STANDARD
     assert perturbation("push", -30).push_impulse == -30.0
     assert perturbation("action_latency", 2).action_latency == 2
     bad = tmp_path / "bad.toml"

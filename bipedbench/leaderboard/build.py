@@ -21,6 +21,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,6 +45,7 @@ class Entry:
     walks: list[float | None]
     robustness: list[float]  # scores of the seeds that claim one: re-run, or as claimed
     robustness_rerun: bool
+    robustness_suites: list[str]  # per claiming seed, the suite its grid is (robustness.py)
     wall_time: float | None
     date: str
 
@@ -91,6 +93,7 @@ def load_entries(
                     if s.get("robustness")
                 ],
                 robustness_rerun=robustness,
+                robustness_suites=[_suite(s["robustness"]) for s in seeds if s.get("robustness")],
                 wall_time=float(np.mean([s["wall_time"] for s in seeds if s["wall_time"]]))
                 if any(s["wall_time"] for s in seeds)
                 else None,
@@ -200,9 +203,11 @@ _METHOD_NOTE = (
     "optimality gap with 95 % stratified-bootstrap CIs (rliable) over the re-evaluated seeds, "
     "normalised by the table's best seed. One table per env id: scores from different "
     "simulators are never compared. Robustness: the mean `bipedbench robustness` score "
-    "(retained return over the standard perturbation grid on both simulators, in [0, 1]) "
-    "of the seeds that report one: 'claimed' as submitted, 're-run' when the board was built "
-    "with --robustness, which re-measures every claimed grid and rejects a claim off by > 0.02."
+    "(retained return over a perturbation grid on both simulators, in [0, 1]) of the seeds "
+    "that report one, with the suite their grid is (scores on different suites are not "
+    "comparable, and a grid of no named suite is 'custom'): 'claimed' as submitted, 're-run' "
+    "when the board was built with --robustness, which re-measures every claimed grid and "
+    "rejects a claim off by > 0.02."
 )
 _CSS = (
     "body{font-family:sans-serif;margin:2em;max-width:80em}table{border-collapse:collapse;"
@@ -211,12 +216,25 @@ _CSS = (
 )
 
 
+def _suite(claim: dict[str, Any]) -> str:
+    """The named suite a claim's grid is, from the grid itself (``custom`` if none); a claim
+    without its grid keeps the name it gives."""
+    from bipedbench.robustness import grid_name, suite_name
+
+    if isinstance(claim.get("grid"), dict):
+        return grid_name(claim["grid"])
+    return suite_name(claim.get("suite") or "unknown suite")
+
+
 def _robustness(e: Entry) -> str:
     if not e.robustness:
         return "—"
+    suites = sorted(set(e.robustness_suites))
+    if len(suites) > 1:  # scores on different grids are not averaged
+        return f"— (seeds on different suites: {', '.join(suites)})"
     mean = float(np.mean(e.robustness))
     how = "re-run" if e.robustness_rerun else "claimed"
-    return f"{mean:.3f} ({len(e.robustness)}/{len(e.claimed)} seeds, {how})"
+    return f"{mean:.3f} ({len(e.robustness)}/{len(e.claimed)} seeds, {suites[0]}, {how})"
 
 
 def _mean_sd(x: np.ndarray) -> str:
