@@ -9,10 +9,12 @@ lists them. Training-protocol numbers have their own flags (``bipedbench run --h
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import time
 import typing
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -925,11 +927,13 @@ def robustness(
     out: Annotated[
         Path | None, typer.Option(help="Output directory (default: RUN_DIR/robustness).")
     ] = None,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """The run's best policy under a grid of perturbations on both simulators: robustness.csv,
-    robustness.md, robustness.png and the robustness score (bipedbench/robustness.py)."""
+    robustness.md, robustness.png and the robustness score (bipedbench/robustness.py). A
+    killed suite resumes where it stopped when run again with the same arguments."""
     from bipedbench.backends import BACKENDS
-    from bipedbench.robustness import load_suite, run_suite, suite_name, write_outputs
+    from bipedbench.robustness import PARTIAL, load_suite, run_suite, suite_name, write_outputs
     from bipedbench.training.runs import read_run_config
 
     try:
@@ -944,14 +948,53 @@ def robustness(
         for b in chosen:
             BACKENDS.get(b)
         seed = config.train.seed if seed is None else seed
-        cells, score = run_suite(run_dir, grid, chosen, episodes, seed)
+        out = out or run_dir / "robustness"
+        with _cell_progress(progress) as (on_start, on_cell):
+            cells, score = run_suite(run_dir, grid, chosen, episodes, seed,
+                                     partial=out / PARTIAL, on_start=on_start,
+                                     on_cell=on_cell)  # fmt: skip
         meta = {"run_dir": str(run_dir), "suite": suite_name(suite), "grid": grid,
                 "episodes": episodes, "backends": chosen, "seed": seed}  # fmt: skip
-        table = write_outputs(cells, score, out or run_dir / "robustness", meta)
+        table = write_outputs(cells, score, out, meta)
+        (out / PARTIAL).unlink(missing_ok=True)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     typer.echo(table.read_text())
     typer.echo(f"wrote {table.parent}/robustness.csv, .json, .md, .png")
+
+
+@contextlib.contextmanager
+def _cell_progress(enabled: bool) -> Iterator[tuple[Any, Any]]:
+    """Yields ``(on_start, on_cell)`` for :func:`bipedbench.robustness.run_suite`: a rich bar
+    over the suite's cells with the time left, or a line per resumed suite without a bar."""
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    bar = Progress(
+        TextColumn("robustness"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        TextColumn("ETA"), TimeRemainingColumn(), TextColumn("{task.fields[cell]}"),
+        disable=not enabled,
+    )  # fmt: skip
+    task: list[Any] = []
+
+    def on_start(total: int, reused: int) -> None:
+        if reused:
+            typer.echo(f"resuming: {reused} of {total} cells already measured")
+        task.append(bar.add_task("cells", total=total, completed=reused, cell=""))
+
+    def on_cell(cell: Any) -> None:
+        level = "" if cell.level is None else f" {cell.level:g}"
+        bar.update(task[0], advance=1, cell=f"{cell.backend} {cell.perturbation}{level}: "
+                   f"{cell.mean_return:.1f}")  # fmt: skip
+
+    with bar:
+        yield on_start, on_cell
 
 
 @app.command()

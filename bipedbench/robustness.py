@@ -23,6 +23,7 @@ import csv
 import dataclasses
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -145,10 +146,36 @@ class Cell:
     retained_train: float = math.nan  # vs the unperturbed return on the training backend
 
 
-def run_suite(run_dir: Path, suite: dict[str, list[float]], backends: list[str], episodes: int,
-              seed: int, policy: str = "best") -> tuple[list[Cell], float]:  # fmt: skip
+PARTIAL = "cells.partial.jsonl"
+"""Cells finished so far, in the output directory while a suite runs (its first line says what
+they were measured with); a killed suite resumes from it, and it is removed at the end."""
+
+CellKey = tuple[str, str, float | None]
+
+
+def plan(suite: dict[str, list[float]], backends: list[str]) -> list[CellKey]:
+    """The cells in evaluation order: per backend, the unperturbed cell, then the grid."""
+    grid = [("none", None)] + [(name, float(lv)) for name, levels in suite.items() for lv in levels]
+    return [(backend, name, level) for backend in backends for name, level in grid]
+
+
+def run_suite(
+    run_dir: Path,
+    suite: dict[str, list[float]],
+    backends: list[str],
+    episodes: int,
+    seed: int,
+    policy: str = "best",
+    partial: Path | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    on_cell: Callable[[Cell], None] | None = None,
+) -> tuple[list[Cell], float]:
     """Every cell of ``suite`` on each backend for a run's policy; returns the cells and the
-    robustness score."""
+    robustness score. With ``partial`` (a :data:`PARTIAL` file), each cell is appended to it
+    as it finishes and the cells it already holds for the same policy, grid, backends,
+    episodes and seed are reused (evaluation is deterministic, so a resumed suite gives what
+    an uninterrupted one would). ``on_start(cells, reused)`` and ``on_cell(cell)`` report
+    progress."""
     from bipedbench.training.environment import make_env
     from bipedbench.training.runs import read_run_config, restore_agent
 
@@ -159,10 +186,49 @@ def run_suite(run_dir: Path, suite: dict[str, list[float]], backends: list[str],
         )
     env = make_env(config.env)
     try:
-        agent, _ = restore_agent(run_dir, env, policy)
+        agent, step = restore_agent(run_dir, env, policy)
     finally:
         env.close()
-    return suite_cells(agent, config.env, suite, backends, episodes, seed)
+    key = {"policy": policy, "policy_step": step, "grid": suite, "backends": backends,
+           "episodes": episodes, "seed": seed}  # fmt: skip
+    done = _read_partial(partial, key) if partial else {}
+    if partial:
+        partial.parent.mkdir(parents=True, exist_ok=True)
+        with partial.open("w") as f:  # rewritten: drops a torn last line and stale cells
+            f.write(json.dumps({"key": key}) + "\n")
+            f.writelines(json.dumps(dataclasses.asdict(c)) + "\n" for c in done.values())
+
+    def record(cell: Cell) -> None:
+        if partial:
+            with partial.open("a") as f:
+                f.write(json.dumps(dataclasses.asdict(cell)) + "\n")
+        if on_cell:
+            on_cell(cell)
+
+    if on_start:
+        on_start(len(plan(suite, backends)), len(done))
+    return suite_cells(agent, config.env, suite, backends, episodes, seed, done, record)
+
+
+def _read_partial(path: Path, key: dict[str, Any]) -> dict[CellKey, Cell]:
+    """The cells of ``path`` if its first line is ``key`` (as JSON), else none; unreadable
+    lines (a suite killed mid-write) are skipped."""
+    if not path.is_file():
+        return {}
+    lines = path.read_text().splitlines()
+    try:
+        if not lines or json.loads(lines[0]) != json.loads(json.dumps({"key": key})):
+            return {}
+    except json.JSONDecodeError:
+        return {}
+    done = {}
+    for line in lines[1:]:
+        try:
+            cell = Cell(**json.loads(line))
+        except (json.JSONDecodeError, TypeError):
+            continue
+        done[(cell.backend, cell.perturbation, cell.level)] = cell
+    return done
 
 
 def suite_cells(
@@ -172,26 +238,32 @@ def suite_cells(
     backends: list[str],
     episodes: int,
     seed: int,
+    done: dict[CellKey, Cell] | None = None,
+    on_cell: Callable[[Cell], None] | None = None,
 ) -> tuple[list[Cell], float]:
     """Every cell of ``suite`` on each backend for ``agent``, trained on ``env_config`` (its
-    backend is the training backend); returns the cells and the robustness score."""
+    backend is the training backend); returns the cells and the robustness score. Cells in
+    ``done`` are taken as they are; ``on_cell`` gets each newly evaluated one."""
     from bipedbench.training.environment import make_env
     from bipedbench.training.evaluation import evaluate
 
     cells: list[Cell] = []
-    for backend in backends:
-        plan = [("none", None)] + [(name, lv) for name, levels in suite.items() for lv in levels]
-        for name, level in plan:
-            kwargs = dict(env_config.env_kwargs)
-            if level is not None:
-                kwargs["perturbation"] = perturbation(name, level)
-            env = make_env(dataclasses.replace(env_config, backend=backend, env_kwargs=kwargs))
-            try:
-                result = evaluate(agent, env, episodes, seed)
-            finally:
-                env.close()
-            cells.append(Cell(backend, name, level, result.mean_return, result.std_return,
-                              result.walks_fraction))  # fmt: skip
+    for backend, name, level in plan(suite, backends):
+        if done and (backend, name, level) in done:
+            cells.append(dataclasses.replace(done[(backend, name, level)]))
+            continue
+        kwargs = dict(env_config.env_kwargs)
+        if level is not None:
+            kwargs["perturbation"] = perturbation(name, level)
+        env = make_env(dataclasses.replace(env_config, backend=backend, env_kwargs=kwargs))
+        try:
+            result = evaluate(agent, env, episodes, seed)
+        finally:
+            env.close()
+        cells.append(Cell(backend, name, level, result.mean_return, result.std_return,
+                          result.walks_fraction))  # fmt: skip
+        if on_cell:
+            on_cell(cells[-1])
     base = {c.backend: c.mean_return for c in cells if c.perturbation == "none"}
     train = base.get(env_config.backend or "", next(iter(base.values())))
     for c in cells:

@@ -119,3 +119,39 @@ def test_push_recovery_bisects_between_a_pass_and_a_fail(trained):
     assert r.survived == 0.0 and r.failed == 12.5
     with pytest.raises(ValueError, match="forward or backward"):
         push_recovery(trained, "mujoco", "up")
+
+
+def test_a_killed_suite_resumes_where_it_stopped(trained, tmp_path):
+    """Cells are appended to robustness/cells.partial.jsonl as they finish; run again with
+    the same arguments, the suite reuses them and gives what an uninterrupted run gives. A
+    partial file of other arguments is not reused, and none is left at the end."""
+    from bipedbench.robustness import PARTIAL, run_suite
+
+    suite = tmp_path / "suite.toml"
+    suite.write_text("[perturbations]\nmass_scale = [1.2]\npush = [30.0]\n")
+    args = ["robustness", str(trained), "--suite", str(suite), "--no-progress"]
+    whole = runner.invoke(app, [*args, "--episodes", "2", "--out", str(tmp_path / "whole")])
+    assert whole.exit_code == 0, whole.output
+    assert not (tmp_path / "whole" / PARTIAL).exists()
+
+    def killed(cell):
+        if cell.backend == "pybullet":
+            raise KeyboardInterrupt
+
+    grid = load_suite(suite)
+    with pytest.raises(KeyboardInterrupt):
+        run_suite(trained, grid, ["mujoco", "pybullet"], 2, 0,
+                  partial=tmp_path / "r" / PARTIAL, on_cell=killed)  # fmt: skip
+    assert len((tmp_path / "r" / PARTIAL).read_text().splitlines()) == 1 + 4  # key + cells
+    resumed = runner.invoke(app, [*args, "--episodes", "2", "--out", str(tmp_path / "r")])
+    assert resumed.exit_code == 0, resumed.output
+    assert "resuming: 4 of 6 cells already measured" in resumed.output
+    csv_of = lambda d: (tmp_path / d / "robustness.csv").read_text()  # noqa: E731
+    assert csv_of("r") == csv_of("whole")
+    assert not (tmp_path / "r" / PARTIAL).exists()
+
+    with pytest.raises(KeyboardInterrupt):
+        run_suite(trained, grid, ["mujoco", "pybullet"], 2, 0,
+                  partial=tmp_path / "other" / PARTIAL, on_cell=killed)  # fmt: skip
+    other = runner.invoke(app, [*args, "--episodes", "1", "--out", str(tmp_path / "other")])
+    assert other.exit_code == 0 and "resuming" not in other.output
