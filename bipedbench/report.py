@@ -306,6 +306,9 @@ def write_report(
         parts += ["", "## Q-value error", "", _q_error_md(q_runs), "", "![Q values](q_values.png)"]
     if similarity:
         parts += ["", "## Gait similarity to humans", "", _similarity_md(runs, similarity, robot)]
+    robust = [r for r in runs if (r.path / "robustness" / "robustness.json").is_file()]
+    if robust:
+        parts += ["", "## Robustness", "", robustness_md(robust)]
     parts += ["", "## Runs", ""]
     parts += [
         f"- `{r.path}`: {r.agent}, `--reward {r.reward}`, seed {r.seed}, "
@@ -396,3 +399,44 @@ def _q_error_md(runs: list[RunRecord]) -> str:
             f"| {100 * err:.2f} % | {'—' if ref is None else f'{ref:.2f} %'} |"
         )
     return "\n".join(lines)
+
+
+def robustness_md(runs: list[RunRecord]) -> str:
+    """One row per run that has a ``bipedbench robustness`` result (``RUN/robustness``): its
+    suite and score, its unperturbed return on each simulator, and per perturbation the mean
+    retained return over the levels (vs the same simulator's unperturbed return)."""
+    from bipedbench.robustness import grid_name
+
+    results = []
+    for run in runs:
+        meta = json.loads((run.path / "robustness" / "robustness.json").read_text())
+        with (run.path / "robustness" / "robustness.csv").open(newline="") as f:
+            results.append((run, meta, list(csv.DictReader(f))))
+    cells = [c for _, _, cs in results for c in cs]
+    backends = list(dict.fromkeys(c["backend"] for c in cells))
+    names = [n for n in dict.fromkeys(c["perturbation"] for c in cells) if n != "none"]
+
+    def mean_of(rows: list[dict[str, str]], backend: str, name: str, key: str) -> str:
+        values = [
+            float(c[key]) for c in rows if c["backend"] == backend and c["perturbation"] == name
+        ]
+        return f"{np.mean(values):.{0 if key == 'mean_return' else 2}f}" if values else "—"
+
+    lines = [
+        "| method | seed | suite | score | unperturbed return | " + " | ".join(names) + " |",
+        "|---|---:|---|---:|---|" + "---|" * len(names),
+    ]
+    for run, meta, rows in results:
+        suite = grid_name(meta["grid"]) if isinstance(meta.get("grid"), dict) else "?"
+        per = [" / ".join(mean_of(rows, b, n, "retained") for b in backends) for n in names]
+        base = " / ".join(mean_of(rows, b, "none", "mean_return") for b in backends)
+        lines.append(
+            f"| {method_label(run.agent, run.reward)} | {run.seed} | {suite} "
+            f"| {meta['score']:.3f} | {base} | " + " | ".join(per) + " |"
+        )
+    return "\n".join(lines) + (
+        f"\n\nEach cell: {' / '.join(backends)}. Per perturbation, the mean retained return "
+        "over its levels, against the same simulator's unperturbed return; the score is "
+        "`bipedbench robustness`'s (bipedbench/robustness.py). Scores on different suites "
+        "are not comparable."
+    )

@@ -155,3 +155,27 @@ def test_a_killed_suite_resumes_where_it_stopped(trained, tmp_path):
                   partial=tmp_path / "other" / PARTIAL, on_cell=killed)  # fmt: skip
     other = runner.invoke(app, [*args, "--episodes", "1", "--out", str(tmp_path / "other")])
     assert other.exit_code == 0 and "resuming" not in other.output
+
+
+def test_report_shows_each_runs_robustness(trained, tmp_path):
+    """`bipedbench report` adds a row per run with a robustness result: suite, score, the
+    unperturbed return on each simulator and the retained return per perturbation."""
+    import shutil
+
+    from bipedbench.report import write_report
+
+    run = tmp_path / "run"
+    shutil.copytree(trained, run)
+    args = ["robustness", str(run), "--suite", "standard-v1", "--backends", "mujoco"]
+    result = runner.invoke(app, [*args, "--episodes", "1", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    with (run / "robustness" / "robustness.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    score = json.loads((run / "robustness" / "robustness.json").read_text())["score"]
+    text = write_report([run], tmp_path / "report").read_text()
+    push = [float(r["retained"]) for r in rows if r["perturbation"] == "push"]
+    line = next(x for x in text.splitlines() if "| 0 | standard-v1 |" in x)
+    cols = [c.strip() for c in line.strip("|").split("|")]
+    assert cols[3] == f"{score:.3f}"
+    assert cols[4] == f"{float(rows[0]['mean_return']):.0f}"
+    assert cols[4 + list(STANDARD).index("push") + 1] == f"{sum(push) / len(push):.2f}"
