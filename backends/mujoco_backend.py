@@ -355,6 +355,22 @@ class MujocoBackend:
         # Recompute the derived fields exactly as the last step left them.
         mujoco.mj_step1(self._model, self._data)
 
+    def snapshot_to_array(self, snapshot: Snapshot) -> np.ndarray:
+        """``snapshot`` as bytes (a uint8 array) for :meth:`snapshot_from_array`."""
+        if snapshot.backend != self.name:
+            raise ValueError(f"cannot convert a {snapshot.backend} snapshot in {self.name}")
+        return np.asarray(snapshot.data, np.float64).view(np.uint8).copy()
+
+    def snapshot_from_array(self, data: np.ndarray) -> Snapshot:
+        """The snapshot that :meth:`snapshot_to_array` wrote (any process, same model)."""
+        data = np.ascontiguousarray(data, np.uint8)
+        if data.size != 8 * self._state_buffer_size:
+            raise ValueError(
+                f"a MuJoCo snapshot of this model has {8 * self._state_buffer_size} bytes, "
+                f"got {data.size}"
+            )
+        return Snapshot(backend=self.name, data=data.view(np.float64).copy())
+
     def close(self) -> None:
         if self._renderer is not None:
             self._renderer.close()

@@ -749,15 +749,61 @@ class PyBulletBackend:
         return snap
 
     def restore(self, snapshot: Snapshot) -> None:
-        if snapshot.backend != self.name:
-            raise ValueError(f"cannot restore a {snapshot.backend} snapshot into {self.name}")
-        client, state_id, steps, torque = snapshot.data
-        if client != self._p.id:
-            # saveState lives inside one physics server; it means nothing in another.
-            raise ValueError("a PyBullet snapshot can only be restored into the env that took it")
+        _, state_id, steps, torque = self._own(snapshot)
         self._p.restoreState(state_id)
         self._steps = steps
         self._torque = torque.copy()
+
+    def snapshot_to_array(self, snapshot: Snapshot) -> np.ndarray:
+        """``snapshot`` as bytes (a uint8 array): its step count and torques, then the world
+        as a ``.bullet`` file (``saveBullet``), which an identical env in another process
+        restores exactly (:meth:`snapshot_from_array`)."""
+        _, state_id, steps, torque = self._own(snapshot)
+        current = self._p.saveState()
+        try:
+            self._p.restoreState(state_id)
+            with tempfile.TemporaryDirectory() as tmp:
+                path = Path(tmp) / "state.bullet"
+                self._p.saveBullet(str(path))
+                world = np.frombuffer(path.read_bytes(), np.uint8)
+        finally:
+            self._p.restoreState(current)
+            self._p.removeState(current)
+        head = np.concatenate([np.array([steps], np.int64), np.asarray(torque, np.float64)])
+        return np.concatenate([head.view(np.uint8), world])
+
+    def snapshot_from_array(self, data: np.ndarray) -> Snapshot:
+        """The snapshot that :meth:`snapshot_to_array` wrote, as a state of this server."""
+        data = np.ascontiguousarray(data, np.uint8)
+        head = 8 * (1 + len(self._torque))
+        if data.size <= head:
+            raise ValueError(f"a PyBullet snapshot needs more than {head} bytes, got {data.size}")
+        steps = int(data[:8].view(np.int64)[0])
+        torque = data[8:head].view(np.float64).copy()
+        current = self._p.saveState()
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                path = Path(tmp) / "state.bullet"
+                path.write_bytes(data[head:].tobytes())
+                try:
+                    self._p.restoreState(fileName=str(path))
+                except pybullet.error as exc:
+                    raise ValueError(f"not a PyBullet snapshot of this model: {exc}") from None
+            state_id = self._p.saveState()
+        finally:
+            self._p.restoreState(current)
+            self._p.removeState(current)
+        snap = Snapshot(backend=self.name, data=(self._p.id, state_id, steps, torque))
+        weakref.finalize(snap, _remove_state, weakref.ref(self), state_id)
+        return snap
+
+    def _own(self, snapshot: Snapshot) -> tuple:
+        if snapshot.backend != self.name:
+            raise ValueError(f"cannot restore a {snapshot.backend} snapshot into {self.name}")
+        if snapshot.data[0] != self._p.id:
+            # saveState lives inside one physics server; it means nothing in another.
+            raise ValueError("a PyBullet snapshot can only be restored into the env that took it")
+        return snapshot.data
 
     def close(self) -> None:
         if self._p is not None:

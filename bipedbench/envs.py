@@ -12,6 +12,7 @@ import collections
 import functools
 import math
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -424,6 +425,33 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         self._last_obs = snapshot.last_obs.copy()
         self._state = self.backend.state()
         self._ended = self._warned = False
+
+    def snapshot_to_arrays(self, snapshot: EnvSnapshot) -> dict[str, np.ndarray]:
+        """``snapshot`` as plain arrays (e.g. for a checkpoint): an identical env in another
+        process turns them back into it with :meth:`snapshot_from_arrays`."""
+        if snapshot.robot != self.robot.name:
+            raise ValueError(f"a {snapshot.robot} snapshot is not this {self.robot.name} env's")
+        return {
+            "backend": self.backend.snapshot_to_array(snapshot.backend),
+            "task": np.array([snapshot.z0, snapshot.potential], np.float64),
+            "observed_contacts": np.asarray(snapshot.observed_contacts).copy(),
+            "last_obs": np.asarray(snapshot.last_obs).copy(),
+        }
+
+    def snapshot_from_arrays(self, arrays: Mapping[str, np.ndarray]) -> EnvSnapshot:
+        """The snapshot :meth:`snapshot_to_arrays` wrote, restorable into this env."""
+        try:
+            z0, potential = (float(x) for x in np.asarray(arrays["task"], np.float64))
+            return EnvSnapshot(
+                robot=self.robot.name,
+                backend=self.backend.snapshot_from_array(np.asarray(arrays["backend"])),
+                z0=z0,
+                potential=potential,
+                observed_contacts=np.asarray(arrays["observed_contacts"]).copy(),
+                last_obs=np.asarray(arrays["last_obs"]).copy(),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f"not a snapshot of this env: {exc}") from None
 
     def close(self) -> None:
         """Releases the simulator; later ``reset``/``step`` calls raise. Idempotent."""

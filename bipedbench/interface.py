@@ -131,6 +131,14 @@ class Backend(Protocol):
     def restore(self, snapshot: Snapshot) -> None:
         """Returns to ``snapshot`` exactly: the same actions then give bit-identical states."""
 
+    def snapshot_to_array(self, snapshot: Snapshot) -> np.ndarray:
+        """``snapshot`` as a flat uint8 array, e.g. for a checkpoint (optional: a backend
+        without it cannot checkpoint ``--q-error``'s stored states)."""
+
+    def snapshot_from_array(self, data: np.ndarray) -> Snapshot:
+        """The snapshot :meth:`snapshot_to_array` wrote, in this backend instance: an
+        identical backend (same robot and settings) in any process restores it exactly."""
+
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Body name → (position (3,), quaternion (w, x, y, z)) of each body's frame."""
 

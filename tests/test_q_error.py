@@ -154,3 +154,80 @@ def test_q_error_refuses_what_it_cannot_measure():
     pendulum = RunConfig(**{**vars(_config()), "env": EnvConfig(None, None, "Pendulum-v1")})
     with pytest.raises(ValueError, match="cannot restore states"):
         Trainer(pendulum, threads=1)
+
+
+@pytest.mark.filterwarnings("ignore:step\\(\\) after the episode terminated")
+@pytest.mark.parametrize("robot", ["walker2d", "atlas"])
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_a_snapshot_as_arrays_restores_in_a_new_env(backend, robot):
+    """`snapshot_to_arrays` (what a checkpoint keeps of a stored state) turned back into a
+    snapshot by another env of the same id gives the same next steps: bit-identical for
+    Walker2d; Atlas on PyBullet within 1e-12 (its .bullet file rounds the last bit of a few
+    values)."""
+    import bipedbench
+
+    env_id = bipedbench.env_id(robot, backend)
+    first = gym.make(env_id).unwrapped
+    first.reset(seed=0)
+    rng = np.random.default_rng(1)
+    n = first.action_space.shape[0]
+    for _ in range(15):  # into contact
+        first.step(rng.uniform(-0.5, 0.5, n))
+    arrays = first.snapshot_to_arrays(first.snapshot())
+    assert all(a.dtype != object for a in arrays.values())
+    actions = rng.uniform(-0.5, 0.5, (40, n))
+    expected = np.array([first.step(a)[0] for a in actions])
+    other = gym.make(env_id).unwrapped
+    other.reset(seed=7)
+    other.restore(other.snapshot_from_arrays(arrays))
+    got = np.array([other.step(a)[0] for a in actions])
+    if robot == "walker2d":
+        np.testing.assert_array_equal(got, expected)
+    else:
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    broken = {**arrays, "backend": arrays["backend"][: len(arrays["backend"]) // 2]}
+    with pytest.raises(ValueError, match="not a snapshot of this env"):
+        other.restore(other.snapshot_from_arrays(broken))
+    first.close()
+    other.close()
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_a_resumed_q_error_run_measures_what_the_uninterrupted_run_does(
+    backend, tmp_path, monkeypatch
+):
+    """The checkpoint keeps the reservoir's states and the measurement's generators: a run
+    crashed after its checkpoint and resumed writes the same q_error.csv (seconds aside)."""
+    config = _config(steps=1000, checkpoint_every=500, q_error_every=250)
+    config.env = EnvConfig(backend, "walker2d", None)
+    reference = Trainer(config, threads=1)
+    reference.start(tmp_path / "ref")
+    reference.run(progress=False)
+
+    class Crash(Exception):
+        pass
+
+    crashing = Trainer(config, threads=1)
+    crashing.start(tmp_path / "run")
+    measure = Trainer._measure_q
+
+    def measure_then_crash(self, true):
+        measure(self, true)
+        if self.state.step >= 750 and true:
+            raise Crash
+
+    monkeypatch.setattr(Trainer, "_measure_q", measure_then_crash)
+    with pytest.raises(Crash):
+        crashing.run(progress=False)
+    monkeypatch.undo()
+    resumed = Trainer(config, threads=1)
+    resumed.resume(tmp_path / "run")
+    assert 0 < resumed.state.step < 750 and len(resumed.reservoir.states()) == 20
+    resumed.run(progress=False)
+
+    def table(run):
+        with (tmp_path / run / "q_error.csv").open() as f:
+            return [{k: v for k, v in r.items() if k != "seconds"} for r in csv.DictReader(f)]
+
+    assert table("run") == table("ref")
+    assert sum(1 for r in table("ref") if r["true_q"]) == 4

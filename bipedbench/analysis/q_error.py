@@ -11,7 +11,10 @@ and the current policy followed, the discounted training reward summed. Decided 
   env snapshot taken just before the transition's action (exact on both backends: MuJoCo's
   full integration state, PyBullet's in-server ``saveState``), the action and the agent's
   observation window. Its memory is the reservoir's, not the buffer's: it does not grow
-  with the run (``benchmarks/RESULTS.md`` has the measured bytes).
+  with the run (``benchmarks/RESULTS.md`` has the measured bytes). Checkpoints keep the
+  reservoir (:func:`pack_states`: MuJoCo's state array, PyBullet's world as a ``.bullet``
+  file) and the generators of the measurement, so a resumed run measures what the
+  uninterrupted run would have.
 - **How far.** Each rollout runs until the episode terminates or for ``horizon`` steps
   (default 500: γ^500 < 0.7 %); the time limit is not applied, as the critic bootstraps
   through it.
@@ -26,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
+import torch
 
 
 class Restorable(Protocol):
@@ -46,6 +50,29 @@ class StoredState:
     snapshot: Any
     action: np.ndarray
     window: np.ndarray
+
+
+def pack_states(env: Any, states: list[StoredState]) -> list[dict[str, torch.Tensor]]:
+    """``states`` as plain tensors for a checkpoint (``env.snapshot_to_arrays``: a bipedbench
+    env); :func:`unpack_states` turns them back, in another process too."""
+    return [
+        {
+            **{k: torch.from_numpy(v) for k, v in env.snapshot_to_arrays(s.snapshot).items()},
+            "action": torch.from_numpy(np.array(s.action)),
+            "window": torch.from_numpy(np.array(s.window)),
+        }
+        for s in states
+    ]
+
+
+def unpack_states(env: Any, packed: list[dict[str, torch.Tensor]]) -> list[StoredState]:
+    """The states :func:`pack_states` wrote, restorable into ``env``."""
+    states = []
+    for item in packed:
+        arrays = {k: v.numpy() for k, v in item.items() if k not in ("action", "window")}
+        action, window = item["action"].numpy().copy(), item["window"].numpy().copy()
+        states.append(StoredState(env.snapshot_from_arrays(arrays), action, window))
+    return states
 
 
 class StateReservoir:

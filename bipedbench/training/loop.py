@@ -22,6 +22,7 @@ import platform
 import subprocess
 import sys
 import time
+import warnings
 from collections.abc import Iterator, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -39,7 +40,9 @@ from bipedbench.analysis.q_error import (
     StoredState,
     last_window_mean_abs,
     normalised_error,
+    pack_states,
     true_q,
+    unpack_states,
 )
 from bipedbench.rewards.spec import parse_reward_spec
 from bipedbench.training.buffer import ReplayBuffer
@@ -349,8 +352,29 @@ class Trainer:
         self.eval_log.truncate_after(self.state.step)
         self.train_log.truncate_after(self.state.step)
         if self.reservoir is not None:
-            # The reservoir (simulator snapshots) is not checkpointed: it refills from here.
             self.q_log.truncate_after(self.state.step)
+            if "q_error_reservoir" in tensors:
+                try:
+                    self._load_reservoir(tensors["q_error_reservoir"], meta["q_error_rngs"])
+                except (KeyError, ValueError, TypeError, IndexError, AttributeError) as exc:
+                    raise CheckpointError(
+                        f"{run_dir}: the checkpoint's --q-error states cannot be restored: {exc}"
+                    ) from None
+            else:  # a checkpoint without it (an older bipedbench, or a backend that cannot)
+                warnings.warn(
+                    f"{run_dir}: the checkpoint has no --q-error states; the reservoir refills "
+                    f"from step {self.state.step}, so later true-Q states are drawn from the "
+                    "transitions after it only",
+                    stacklevel=2,
+                )
+
+    def _load_reservoir(self, saved: dict[str, Any], rngs: list[dict[str, Any]]) -> None:
+        """The ``--q-error`` states of a checkpoint, restorable into this run's env."""
+        items = unpack_states(self.env.unwrapped, saved["states"])
+        self.reservoir.items = items
+        self.reservoir.seen = int(saved["seen"])
+        self.reservoir.rng.bit_generator.state = rngs[0]
+        self.q_rng.bit_generator.state = rngs[1]
 
     def _save_checkpoint(self) -> None:
         assert self.run_dir is not None
@@ -371,6 +395,16 @@ class Trainer:
             "numpy_rng": self.rng.bit_generator.state,
             "loop": asdict(self.state),
         }
+        env = self.env.unwrapped
+        if self.reservoir is not None and hasattr(env, "snapshot_to_arrays"):
+            tensors["q_error_reservoir"] = {
+                "seen": self.reservoir.seen,
+                "states": pack_states(env, self.reservoir.items),
+            }
+            meta["q_error_rngs"] = [
+                self.reservoir.rng.bit_generator.state,
+                self.q_rng.bit_generator.state,
+            ]
         save_checkpoint(self.run_dir, self.state.step, tensors, meta)
         if self.tensorboard is not None:
             self.tensorboard.flush()
