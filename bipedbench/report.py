@@ -405,7 +405,7 @@ def robustness_md(runs: list[RunRecord]) -> str:
     """One row per run that has a ``bipedbench robustness`` result (``RUN/robustness``): its
     suite and score, its unperturbed return on each simulator, and per perturbation the mean
     retained return over the levels (vs the same simulator's unperturbed return)."""
-    from bipedbench.robustness import grid_name
+    from bipedbench.robustness import suite_of
 
     results = []
     for run in runs:
@@ -427,11 +427,10 @@ def robustness_md(runs: list[RunRecord]) -> str:
         "|---|---:|---|---:|---|" + "---|" * len(names),
     ]
     for run, meta, rows in results:
-        suite = grid_name(meta["grid"]) if isinstance(meta.get("grid"), dict) else "?"
         per = [" / ".join(mean_of(rows, b, n, "retained") for b in backends) for n in names]
         base = " / ".join(mean_of(rows, b, "none", "mean_return") for b in backends)
         lines.append(
-            f"| {method_label(run.agent, run.reward)} | {run.seed} | {suite} "
+            f"| {method_label(run.agent, run.reward)} | {run.seed} | {suite_of(meta)} "
             f"| {meta['score']:.3f} | {base} | " + " | ".join(per) + " |"
         )
     return "\n".join(lines) + (

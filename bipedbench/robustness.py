@@ -2,9 +2,8 @@
 
 A **suite** is a grid: perturbation → levels (a named, versioned suite of :data:`SUITES`,
 or a TOML file with one ``name = [levels]`` line per perturbation under ``[perturbations]``,
-names as in
-:class:`bipedbench.perturbations.Perturbation`, plus ``push`` for an impulse in N s at
-:data:`PUSH_STEP`). Every cell — (backend, perturbation, level), and the unperturbed cell of
+names as in :class:`bipedbench.perturbations.Perturbation`, plus ``push`` for an impulse in
+N s at :data:`PUSH_STEP`). Every cell — (backend, perturbation, level), and the unperturbed cell of
 each backend — is evaluated exactly like ``bipedbench eval``: the run's best policy, ``episodes``
 deterministic episodes of Σ r^d with the suite's fixed evaluation seeds, so the unperturbed cell
 on the training backend reproduces ``bipedbench eval`` exactly.
@@ -76,12 +75,20 @@ def suite_name(suite: str | Path) -> str:
 
 def grid_name(grid: dict[str, list[float]]) -> str:
     """The named suite whose grid is ``grid`` (levels compared as numbers), else ``custom``."""
-    for name, known in SUITES.items():
-        if {k: [float(x) for x in v] for k, v in grid.items()} == {
-            k: [float(x) for x in v] for k, v in known.items()
-        }:
-            return name
-    return "custom"
+
+    def as_floats(g: dict[str, list[float]]) -> dict[str, list[float]]:
+        return {k: [float(x) for x in v] for k, v in g.items()}
+
+    wanted = as_floats(grid)
+    return next((name for name, known in SUITES.items() if as_floats(known) == wanted), "custom")
+
+
+def suite_of(result: dict[str, Any]) -> str:
+    """The suite a robustness result or claim was measured on: named from its grid
+    (``custom`` if no named suite has it); one without its grid keeps the name it gives."""
+    if isinstance(result.get("grid"), dict):
+        return grid_name(result["grid"])
+    return suite_name(result.get("suite") or "unknown suite")
 
 
 def load_suite(suite: str | Path) -> dict[str, list[float]]:

@@ -306,12 +306,12 @@ def test_the_board_renders_in_headless_chromium(board, tmp_path):
 def test_the_robustness_column_names_the_suite_and_never_averages_across_suites():
     import numpy as np
 
-    from bipedbench.leaderboard.build import Entry, _robustness, _suite
-    from bipedbench.robustness import SUITES
+    from bipedbench.leaderboard.build import Entry, _robustness
+    from bipedbench.robustness import SUITES, suite_of
 
-    assert _suite({"grid": SUITES["standard-v1"]}) == "standard-v1"
-    assert _suite({"grid": {"mass_scale": [1.2]}}) == "custom"
-    assert _suite({"suite": "standard"}) == "standard-v2", "an old claim without its grid"
+    assert suite_of({"grid": SUITES["standard-v1"]}) == "standard-v1"
+    assert suite_of({"grid": {"mass_scale": [1.2]}}) == "custom"
+    assert suite_of({"suite": "standard"}) == "standard-v2", "an old claim without its grid"
     entry = Entry(file="x.zip", env_id="e", env_kwargs={}, agent="td3", reward="rd",
                   description="", steps=1, claimed=np.array([1.0, 1.0]),
                   verified=np.array([1.0, 1.0]), walks=[None, None], robustness=[0.5, 0.7],

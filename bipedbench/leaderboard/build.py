@@ -21,12 +21,12 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from bipedbench import paper
 from bipedbench.leaderboard.verify import verify
+from bipedbench.robustness import suite_of
 
 
 @dataclass
@@ -93,7 +93,7 @@ def load_entries(
                     if s.get("robustness")
                 ],
                 robustness_rerun=robustness,
-                robustness_suites=[_suite(s["robustness"]) for s in seeds if s.get("robustness")],
+                robustness_suites=[suite_of(s["robustness"]) for s in seeds if s.get("robustness")],
                 wall_time=float(np.mean([s["wall_time"] for s in seeds if s["wall_time"]]))
                 if any(s["wall_time"] for s in seeds)
                 else None,
@@ -214,16 +214,6 @@ _CSS = (
     "margin:1em 0}td,th{border:1px solid #bbb;padding:.3em .6em;text-align:right}"
     "td:first-child,th:first-child{text-align:left}tr.reference{color:#666;font-style:italic}"
 )
-
-
-def _suite(claim: dict[str, Any]) -> str:
-    """The named suite a claim's grid is, from the grid itself (``custom`` if none); a claim
-    without its grid keeps the name it gives."""
-    from bipedbench.robustness import grid_name, suite_name
-
-    if isinstance(claim.get("grid"), dict):
-        return grid_name(claim["grid"])
-    return suite_name(claim.get("suite") or "unknown suite")
 
 
 def _robustness(e: Entry) -> str:
