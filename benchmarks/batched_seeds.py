@@ -153,7 +153,7 @@ def whole_machine(n: int, steps: int, cores: int) -> list[tuple[str, float]]:
     run += ["td3", "--env-version", WHOLE_MACHINE_ENV, "--reward", "default", "--steps"]
     run += [str(steps), "--start-steps"]
     run += [str(steps // 4), "--eval-every", str(10 * steps), "--eval-episodes", "1"]
-    run += ["--threads", "1", "--no-progress"]
+    run += ["--no-progress", "--threads"]
 
     def wall(commands: list[list[str]]) -> float:
         t0 = time.perf_counter()
@@ -170,15 +170,32 @@ def whole_machine(n: int, steps: int, cores: int) -> list[tuple[str, float]]:
         ),
         (
             f"{n} bipedbench single-seed processes",
-            wall([[*run, "--seed", str(s), "--out", str(root / f"single{s}")] for s in range(n)]),
+            wall(
+                [[*run, "1", "--seed", str(s), "--out", str(root / f"single{s}")] for s in range(n)]
+            ),
         ),
         (
             f"{len(groups)} bipedbench processes, seeds batched "
             f"({' + '.join(str(len(g)) for g in groups)})",
             wall(
                 [
-                    [*run, "--seeds", seed_list(g), "--out", str(root / f"batch{i}")]
+                    [*run, "1", "--seeds", seed_list(g), "--out", str(root / f"batch{i}")]
                     for i, g in enumerate(groups)
+                ]
+            ),
+        ),
+        (
+            f"1 bipedbench process, {n} seeds batched, {cores} torch threads",
+            wall(
+                [
+                    [
+                        *run,
+                        str(cores),
+                        "--seeds",
+                        seed_list(list(range(n))),
+                        "--out",
+                        str(root / "all"),
+                    ]
                 ]
             ),
         ),
@@ -197,6 +214,7 @@ def main() -> None:
     parser.add_argument("--whole-machine", action="store_true")
     parser.add_argument("--steps", type=int, default=3000, help="Steps per seed (end-to-end).")
     parser.add_argument("--write", action="store_true")
+    parser.add_argument("--note", default="", help="The host's state, for the table's header.")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     torch.set_flush_denormal(True)
@@ -231,7 +249,7 @@ def main() -> None:
         else f"isolated updates at batch {BATCH}, {args.blocks} ABBA blocks of "
         f"{args.per_block} updates, medians"
     )
-    command = "python benchmarks/batched_seeds.py " + " ".join(sys.argv[1:])
+    command = "python benchmarks/batched_seeds.py " + shown_args(sys.argv[1:])
     section_id = f"batched_seeds_{mode.replace('-', '_')}_{args.threads}t"
     start, end = f"<!-- {section_id}:start -->", f"<!-- {section_id}:end -->"
     cpu = platform.processor() or platform.machine()
@@ -239,7 +257,7 @@ def main() -> None:
         f"{start}\n## Batched seeds ({mode}, {args.threads} thread(s))\n\n"
         f"Command: `{command}`. {what}. Machine: {os.cpu_count()} CPUs ({cpu}), load "
         f"average {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f} at the start; torch "
-        f"{torch.__version__}, {args.threads} torch thread(s). Per-seed speedup = "
+        f"{torch.__version__}, {args.threads} torch thread(s).{note(args)} Per-seed speedup = "
         "N × single ÷ batched (the issue-15 targets at N = 5: fp32 ≥ 1.5×, bf16 ≥ 2.5×).\n\n"
         "| agent | matmul precision | N seeds | single | batched (all N) | batched ÷ single "
         "| per-seed speedup |"
@@ -253,13 +271,22 @@ def main() -> None:
         update_results(header + "\n".join(rows) + f"\n{end}", start, end)
 
 
+def shown_args(argv: list[str]) -> str:
+    """The command line as a user would type it (arguments with spaces quoted)."""
+    return " ".join(f'"{a}"' if " " in a else a for a in argv)
+
+
+def note(args: argparse.Namespace) -> str:
+    return f" {args.note.strip()}" if args.note.strip() else ""
+
+
 def write_whole_machine(args: argparse.Namespace, load: tuple[float, ...]) -> None:
     n, cores = int(args.seeds.split(",")[0]), os.cpu_count() or 1
     results = whole_machine(n, args.steps, cores)
     sb3 = results[0][1]
     rows = [f"| {name} | {t:.0f} s | {sb3 / t:.2f}× |" for name, t in results]
     print("\n".join(rows))
-    command = "python benchmarks/batched_seeds.py " + " ".join(sys.argv[1:])
+    command = "python benchmarks/batched_seeds.py " + shown_args(sys.argv[1:])
     start, end = (
         "<!-- batched_seeds_whole_machine:start -->",
         "<!-- batched_seeds_whole_machine:end -->",
@@ -267,12 +294,12 @@ def write_whole_machine(args: argparse.Namespace, load: tuple[float, ...]) -> No
     section = (
         f"{start}\n## Batched seeds: the whole machine, {n} TD3 seeds\n\n"
         f"Command: `{command}`. {n} seeds × {args.steps:,} steps of TD3 on "
-        "Walker2d-pybullet-v1 (`--reward default`, training from step "
+        f"Walker2d-pybullet-{WHOLE_MACHINE_ENV} (`--reward default`, training from step "
         f"{args.steps // 4:,}, the paper's hyper-parameters; SB3 2.x TD3 with the same), all "
-        f"processes started at once, one torch thread each, on {cores} CPUs; load average "
-        f"{load[0]:.2f} at the start. Wall time until the last one ended (the issue-15 "
-        "target: one process per core with seeds batched ≥ 2× sooner than the SB3 "
-        "processes).\n\n| way | wall time | × SB3 |\n|---|---:|---:|\n"
+        "processes started at once, one torch thread each unless the way says otherwise, on "
+        f"{cores} CPUs; load average {load[0]:.2f} at the start.{note(args)} Wall time until "
+        "the last one ended (the issue-15 target: one process per core with seeds batched "
+        "≥ 2× sooner than the SB3 processes).\n\n| way | wall time | × SB3 |\n|---|---:|---:|\n"
         + "\n".join(rows)
         + f"\n{end}"
     )
