@@ -80,6 +80,8 @@ class RunRecord:
     agent: str
     reward: str
     env_id: str
+    backend: str
+    """The simulator the run trained on (``?`` for a bare ``--env`` id)."""
     robot: str | None
     seed: int
     steps_planned: int
@@ -123,6 +125,7 @@ def read_run(path: str | Path) -> RunRecord:
         agent=run["agent"],
         reward=run.get("reward") or "default",
         env_id=env_id,
+        backend=run["env"].get("backend") or "?",
         robot=None if run["env"].get("env") else run["env"].get("robot"),
         seed=int(run["train"]["seed"]),
         steps_planned=planned,
@@ -402,9 +405,10 @@ def _q_error_md(runs: list[RunRecord]) -> str:
 
 
 def robustness_md(runs: list[RunRecord]) -> str:
-    """One row per run that has a ``bipedbench robustness`` result (``RUN/robustness``): its
-    suite and score, its unperturbed return on each simulator, and per perturbation the mean
-    retained return over the levels (vs the same simulator's unperturbed return)."""
+    """One row per run that has a ``bipedbench robustness`` result (``RUN/robustness``): the
+    simulator it trained on, its suite and score, its unperturbed return on each simulator,
+    and per perturbation the mean retained return over the levels (vs the same simulator's
+    unperturbed return)."""
     from bipedbench.robustness import suite_of
 
     results = []
@@ -423,19 +427,23 @@ def robustness_md(runs: list[RunRecord]) -> str:
         return f"{np.mean(values):.{0 if key == 'mean_return' else 2}f}" if values else "—"
 
     lines = [
-        "| method | seed | suite | score | unperturbed return | " + " | ".join(names) + " |",
-        "|---|---:|---|---:|---|" + "---|" * len(names),
+        "| method | seed | trained on | suite | score | unperturbed return | "
+        + " | ".join(names)
+        + " |",
+        "|---|---:|---|---|---:|---|" + "---|" * len(names),
     ]
     for run, meta, rows in results:
         per = [" / ".join(mean_of(rows, b, n, "retained") for b in backends) for n in names]
         base = " / ".join(mean_of(rows, b, "none", "mean_return") for b in backends)
         lines.append(
-            f"| {method_label(run.agent, run.reward)} | {run.seed} | {suite_of(meta)} "
+            f"| {method_label(run.agent, run.reward)} | {run.seed} | {run.backend} "
+            f"| {suite_of(meta)} "
             f"| {meta['score']:.3f} | {base} | " + " | ".join(per) + " |"
         )
     return "\n".join(lines) + (
         f"\n\nEach cell: {' / '.join(backends)}. Per perturbation, the mean retained return "
         "over its levels, against the same simulator's unperturbed return; the score is "
-        "`bipedbench robustness`'s (bipedbench/robustness.py). Scores on different suites "
-        "are not comparable."
+        "`bipedbench robustness`'s (bipedbench/robustness.py): retained return against the "
+        "unperturbed return on the simulator the run trained on, so the other simulator's "
+        "loss counts. Scores on different suites are not comparable."
     )

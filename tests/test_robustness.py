@@ -174,8 +174,8 @@ def test_report_shows_each_runs_robustness(trained, tmp_path):
     score = json.loads((run / "robustness" / "robustness.json").read_text())["score"]
     text = write_report([run], tmp_path / "report").read_text()
     push = [float(r["retained"]) for r in rows if r["perturbation"] == "push"]
-    line = next(x for x in text.splitlines() if "| 0 | standard-v1 |" in x)
+    line = next(x for x in text.splitlines() if "| 0 | mujoco | standard-v1 |" in x)
     cols = [c.strip() for c in line.strip("|").split("|")]
-    assert cols[3] == f"{score:.3f}"
-    assert cols[4] == f"{float(rows[0]['mean_return']):.0f}"
-    assert cols[4 + list(STANDARD).index("push") + 1] == f"{sum(push) / len(push):.2f}"
+    assert cols[4] == f"{score:.3f}"
+    assert cols[5] == f"{float(rows[0]['mean_return']):.0f}"
+    assert cols[5 + list(STANDARD).index("push") + 1] == f"{sum(push) / len(push):.2f}"
