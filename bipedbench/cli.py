@@ -1005,13 +1005,20 @@ def submit(
     ),
     description: Annotated[str, typer.Option(help="Free-text description of the method.")] = "",
     link: Annotated[str, typer.Option(help="A link (paper, code).")] = "",
+    add_to: Annotated[
+        Path | None,
+        typer.Option(
+            help="An existing submission of the same method: the runs' seeds join its seeds "
+            "(it is verified first; -o may name it)."
+        ),
+    ] = None,
 ) -> None:
     """Pack a leaderboard submission: submission.json, each seed's actor as safetensors, the
     sha256 of every file (see leaderboard/README.md)."""
     from bipedbench.leaderboard.submit import make_submission
 
     try:
-        sub = make_submission(run_dirs, output, description, link)
+        sub = make_submission(run_dirs, output, description, link, add_to)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     best = ", ".join(f"s{s['seed']} {s['best_return']:.1f}" for s in sub["seeds"])

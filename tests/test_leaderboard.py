@@ -212,6 +212,52 @@ def test_submit_refuses_what_cannot_be_submitted(tmp_path):
     assert not (tmp_path / "x.zip").exists()
 
 
+def test_submit_add_to_extends_a_submission_with_new_seeds(archive, tmp_path):
+    import shutil
+
+    board = shutil.copy(archive, tmp_path / "method.zip")
+    before = board.read_bytes()
+    s2 = train(tmp_path / "s2", 2)
+    again = train(tmp_path / "again", 1)
+    result = runner.invoke(app, ["submit", str(again), "-o", str(board), "--add-to", str(board)])
+    assert result.exit_code == 1 and "already has seed(s) [1]" in result.output
+    other = tmp_path / "other"
+    args = [
+        "run",
+        "--backend",
+        "pybullet",
+        *SMALL,
+        "--seed",
+        "3",
+        "--steps",
+        "300",
+        "--start-steps",
+        "150",
+        "--eval-every",
+        "150",
+        "--no-progress",
+        "--out",
+        str(other),
+    ]
+    assert runner.invoke(app, args).exit_code == 0
+    result = runner.invoke(app, ["submit", str(other), "-o", str(board), "--add-to", str(board)])
+    assert result.exit_code == 1 and "differ in env id" in result.output
+    assert board.read_bytes() == before, "a refused extension leaves the submission as it was"
+
+    result = runner.invoke(app, ["submit", str(s2), "-o", str(board), "--add-to", str(board)])
+    assert result.exit_code == 0, result.output
+    with zipfile.ZipFile(archive) as old, zipfile.ZipFile(board) as new:
+        old_sub = json.loads(old.read("submission.json"))
+        sub = json.loads(new.read("submission.json"))
+        assert [s["seed"] for s in sub["seeds"]] == [0, 1, 2]
+        assert sub["seeds"][:2] == old_sub["seeds"] and sub["method"] == old_sub["method"]
+        for name in ("seed0.safetensors", "seed1.safetensors"):
+            assert new.read(name) == old.read(name)
+    result = runner.invoke(app, ["leaderboard", "verify", "--episodes", "2", str(board)])
+    assert result.exit_code == 0, result.output
+    assert "re-evaluated" in result.output and "s2" in result.output
+
+
 def _shift_robustness(sub):
     claim = sub["seeds"][1]["robustness"]
     claim["score"] = (claim["score"] + 0.5) % 1.0

@@ -86,10 +86,19 @@ def _robustness_claim(run_dir: Path) -> dict[str, Any] | None:
 
 
 def make_submission(
-    run_dirs: list[Path], out: Path, description: str = "", link: str = ""
+    run_dirs: list[Path],
+    out: Path,
+    description: str = "",
+    link: str = "",
+    add_to: Path | None = None,
 ) -> dict[str, Any]:
     """Writes ``out`` (a zip) for ``run_dirs``: all one method on one env id and version;
-    refuses unfinished runs, runs without weights, mixed envs or methods and repeated seeds."""
+    refuses unfinished runs, runs without weights, mixed envs or methods and repeated seeds.
+
+    With ``add_to`` (an existing submission, verified like any other: schema, paths, hashes)
+    the new seeds join its seeds: they must be the same method on the same env and bring
+    seeds it does not have; its header (bipedbench version, commit, hardware, description)
+    stays, and ``out`` may be ``add_to`` itself."""
     if not run_dirs:
         raise SubmissionError("give at least one run directory")
     entries, blobs, first = [], {}, None
@@ -100,9 +109,8 @@ def make_submission(
             raise SubmissionError(
                 f"{run_dir} trained on --env {config.env.env}; the board is for robot envs"
             )
-        key = (saved.get("gym_id"), json.dumps(config.env.env_kwargs, sort_keys=True),
-               config.agent, json.dumps(config.agent_config, sort_keys=True), config.reward,
-               config.train.steps)  # fmt: skip
+        key = _method_key(saved.get("gym_id"), config.env.env_kwargs, config.agent,
+                          config.agent_config, config.reward, config.train.steps)  # fmt: skip
         if first is None:
             first = (key, config, saved)
         elif key != first[0]:
@@ -114,9 +122,61 @@ def make_submission(
             raise SubmissionError(f"seed {entry['seed']} appears twice")
         entries.append(entry)
         blobs[entry["weights"]] = weights
-    _, config, saved = first
+    key, config, saved = first
+    if add_to is not None:
+        submission, old_blobs = _extended(Path(add_to), key, entries)
+        blobs = {**old_blobs, **blobs}
+        entries = [*submission["seeds"], *entries]
+        if description or link:
+            submission["method"] = {"description": description, "link": link}
+    else:
+        submission = _header(config, saved, description, link)
+    submission["seeds"] = sorted(entries, key=lambda e: e["seed"])
+    submission["files"] = {name: sha256(data) for name, data in sorted(blobs.items())}
+    out.parent.mkdir(parents=True, exist_ok=True)
+    partial = out.with_name(out.name + ".partial")
+    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("submission.json", json.dumps(submission, indent=2) + "\n")
+        for name, data in sorted(blobs.items()):
+            zf.writestr(name, data)
+    partial.replace(out)
+    return submission
+
+
+def _method_key(gym_id, env_kwargs, agent, agent_config, reward, steps) -> tuple:
+    """What makes two runs the same method on the same env (one submission)."""
+    return (gym_id, json.dumps(env_kwargs, sort_keys=True), agent,
+            json.dumps(agent_config, sort_keys=True), reward, steps)  # fmt: skip
+
+
+def _extended(
+    archive: Path, key: tuple, entries: list[dict[str, Any]]
+) -> tuple[dict[str, Any], dict[str, bytes]]:
+    """The submission in ``archive`` and its weights, after checking that ``entries`` (seed
+    entries of the method ``key``) may join it."""
+    from bipedbench.leaderboard.verify import read_archive
+
+    submission, blobs = read_archive(archive)
+    env, agent = submission["env"], submission["agent"]
+    theirs = _method_key(env["id"], env["kwargs"], agent["name"], agent["config"],
+                         submission["reward"], submission["steps"])  # fmt: skip
+    if theirs != key:
+        fields = ("env id", "env kwargs", "agent", "agent config", "reward", "steps")
+        differ = [f for f, a, b in zip(fields, theirs, key, strict=True) if a != b]
+        raise SubmissionError(
+            f"the runs are not the method of {archive} (they differ in {', '.join(differ)})"
+        )
+    have = {s["seed"] for s in submission["seeds"]}
+    again = sorted(have & {e["seed"] for e in entries})
+    if again:
+        raise SubmissionError(f"{archive} already has seed(s) {again}")
+    return submission, blobs
+
+
+def _header(config: Any, saved: dict[str, Any], description: str, link: str) -> dict[str, Any]:
+    """A new submission's fields besides its seeds and files."""
     versions = saved.get("versions", {})
-    submission = {
+    return {
         "schema_version": SCHEMA_VERSION,
         "env": {
             "id": saved["gym_id"],
@@ -139,12 +199,4 @@ def make_submission(
             "device": saved.get("device"),
             "threads": saved.get("threads"),
         },
-        "seeds": sorted(entries, key=lambda e: e["seed"]),
-        "files": {name: sha256(data) for name, data in sorted(blobs.items())},
     }
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("submission.json", json.dumps(submission, indent=2) + "\n")
-        for name, data in sorted(blobs.items()):
-            zf.writestr(name, data)
-    return submission
