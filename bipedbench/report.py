@@ -385,8 +385,9 @@ def _q_error_md(runs: list[RunRecord]) -> str:
     from bipedbench.analysis.q_error import QErrorConfig, last_window_mean_abs
 
     lines = [
-        "| method | seed | measurements | mean \\|normalised error\\|, last 50k steps | paper |",
-        "|---|---:|---:|---:|---:|",
+        "| method | seed | measurements | states per true Q "
+        "| mean \\|normalised error\\|, last 50k steps | paper (1000 states) |",
+        "|---|---:|---:|---:|---:|---:|",
     ]
     for run in runs:
         rows = [r for r in _q_rows(run) if r.get("normalised_error")]
@@ -397,8 +398,9 @@ def _q_error_md(runs: list[RunRecord]) -> str:
             QErrorConfig().window_steps,
         )
         ref = paper.Q_ERROR_PERCENT.get(run.agent) if run.reward == "paper_rd" else None
+        states = "/".join(dict.fromkeys(r["states"] for r in rows)) or "—"
         lines.append(
-            f"| {method_label(run.agent, run.reward)} | {run.seed} | {len(rows)} "
+            f"| {method_label(run.agent, run.reward)} | {run.seed} | {len(rows)} | {states} "
             f"| {100 * err:.2f} % | {'—' if ref is None else f'{ref:.2f} %'} |"
         )
     return "\n".join(lines)
