@@ -193,14 +193,16 @@ def test_v0_ids_behave_exactly_as_before_v1(env_id):
 
 @pytest.mark.parametrize("key", sorted(k for k in np.load(GOLDEN_V1) if k.endswith("/obs")))
 def test_v1_ids_behave_exactly_as_before_v2(key):
-    """v2 changed how PyBullet builds the walker; v1 stays as it was, bit for bit."""
+    """v2 changed how PyBullet builds the walker; v1 stays as it was: bit for bit on the
+    machine that recorded it, to rounding on another CPU or simulator release (an AMD EPYC
+    with MuJoCo 4.2 put one reward of 150 one ulp off the Intel/MuJoCo 4.0 recording)."""
     data = np.load(GOLDEN_V1)
     name = key.removesuffix("/obs")
     ranges = "roboschool" if name.endswith("-roboschool") else "paper"
     env = gym.make(f"bipedbench/{name.removesuffix('-roboschool')}", joint_ranges=ranges)
     observations, rewards = replay(env, data["actions"])
-    np.testing.assert_array_equal(observations, data[f"{name}/obs"])
-    np.testing.assert_array_equal(rewards, data[f"{name}/rew"])
+    np.testing.assert_allclose(observations, data[f"{name}/obs"], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(rewards, data[f"{name}/rew"], rtol=0, atol=1e-9)
 
 
 def test_run_records_the_env_version_and_kwargs(tmp_path):
