@@ -62,6 +62,22 @@ SIMILARITY: dict[str, dict[str, float]] = {
 #: agent → mean |normalised Q error| over the last 50,000 steps, percent (Walker2d).
 Q_ERROR_PERCENT: dict[str, float] = {"td3": 19.86, "atd3": 9.99, "atd3_rnn": 3.35}
 
+#: robot → the simulator the paper's figures come from, as a backend name where it is one
+#: (Atlas: Webots, neither backend), and its display name.
+SIMULATOR: dict[str, tuple[str, str]] = {
+    "walker2d": ("pybullet", "PyBullet"),
+    "atlas": ("webots", "Webots"),
+}
+
+
+def reference_note(robot: str | None, backend: str | None) -> str:
+    """``""`` where a run's simulator is the paper's, else the paper's simulator in brackets
+    (its figure is then a reference from elsewhere, not a comparable score)."""
+    if robot not in SIMULATOR or SIMULATOR[robot][0] == backend:
+        return ""
+    return f" ({SIMULATOR[robot][1]})"
+
+
 #: robot → the paper's training budget, environment steps.
 BUDGET: dict[str, int] = {"walker2d": 300_000, "atlas": 1_000_000}
 

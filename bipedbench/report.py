@@ -189,6 +189,7 @@ class MethodRow:
     """One method on one env: the paper's statistic and robust ones over its seeds."""
 
     env_id: str
+    backend: str
     agent: str
     reward: str
     seeds: list[int]
@@ -231,6 +232,7 @@ def method_rows(groups: dict[tuple[str, str, str], list[RunRecord]]) -> list[Met
         rows.append(
             MethodRow(
                 env_id=env_id,
+                backend=runs[0].backend,
                 agent=agent,
                 reward=reward,
                 seeds=[r.seed for r in runs],
@@ -260,7 +262,8 @@ def reward_table_md(rows: list[MethodRow], robot: str | None = None) -> str:
     for r in rows:
         name = paper.method_of(r.agent, r.reward)
         ref = reference.get(name or "")
-        ref_text = f"{ref[0]:.2f} ± {ref[1]:.2f}" if ref else "—"
+        note = paper.reference_note(robot, r.backend)
+        ref_text = f"{ref[0]:.2f} ± {ref[1]:.2f}{note}" if ref else "—"
         spread = f" ± {float(r.best.std()):.1f}" if len(r.best) > 1 else " (one seed)"
         walking = "—" if r.walking_seeds is None else f"{r.walking_seeds}/{len(r.seeds)}"
         lines.append(
@@ -325,10 +328,13 @@ def write_report(
 
 def _similarity_md(runs: list[RunRecord], similarity: dict[str, dict], robot: str | None) -> str:
     reference = paper.SIMILARITY.get(robot or "", {})
+    # Runs on several simulators: a column says which (seeds alone would repeat).
+    mixed = len({r.backend for r in runs}) > 1
     lines = [
-        "| method | seed | similarity (mean cosine) | hip / knee / ankle cosine | DTW hip / knee / "
-        "ankle (deg) | cadence (steps/min) | speed (m/s) | paper |",
-        "|---|---:|---:|---|---|---:|---:|---:|",
+        f"| method | seed |{' trained on |' if mixed else ''} similarity (mean cosine) "
+        "| hip / knee / ankle cosine | DTW hip / knee / ankle (deg) | cadence (steps/min) "
+        "| speed (m/s) | paper |",
+        f"|---|---:|{'---|' if mixed else ''}---:|---|---|---:|---:|---:|",
     ]
     for run in runs:
         data = similarity.get(str(run.path))
@@ -341,7 +347,8 @@ def _similarity_md(runs: list[RunRecord], similarity: dict[str, dict], robot: st
         dtw = " / ".join(f"{j[k]['dtw_deg']:.1f}" for k in JOINTS)
         ref_text = "—" if ref is None else f"{ref:.2f}"
         lines.append(
-            f"| {method_label(run.agent, run.reward)} | {run.seed} | {data['score']:.3f} "
+            f"| {method_label(run.agent, run.reward)} | {run.seed} "
+            f"|{f' {run.backend} |' if mixed else ''} {data['score']:.3f} "
             f"| {cosines} | {dtw} | {data['cadence_steps_per_min']:.1f} "
             f"| {data['speed_m_per_s']:.2f} | {ref_text} |"
         )
@@ -397,11 +404,13 @@ def _q_error_md(runs: list[RunRecord]) -> str:
             int(run.steps[-1]),
             QErrorConfig().window_steps,
         )
-        ref = paper.Q_ERROR_PERCENT.get(run.agent) if run.reward == "paper_rd" else None
+        paper_run = run.reward == "paper_rd" and run.robot == "walker2d"
+        ref = paper.Q_ERROR_PERCENT.get(run.agent) if paper_run else None
+        note = paper.reference_note(run.robot, run.backend)
         states = "/".join(dict.fromkeys(r["states"] for r in rows)) or "—"
         lines.append(
             f"| {method_label(run.agent, run.reward)} | {run.seed} | {len(rows)} | {states} "
-            f"| {100 * err:.2f} % | {'—' if ref is None else f'{ref:.2f} %'} |"
+            f"| {100 * err:.2f} % | {'—' if ref is None else f'{ref:.2f} %{note}'} |"
         )
     return "\n".join(lines)
 

@@ -140,7 +140,10 @@ def test_run_with_q_error_writes_q_error_csv_and_the_summary(tmp_path):
     report = write_report([tmp_path / "run"], tmp_path / "report").read_text()
     assert "## Q-value error" in report and "| TD3 + r^d | 0 | 2 | 20 |" in report
     assert " (one seed) |" in report and "nan" not in report, "one seed has no SD"
-    assert f"{100 * expected:.2f} % | 19.86 % |" in report
+    assert "| 1592.06 ± 578.32 (PyBullet) |" in report, (
+        "a MuJoCo run: the paper's figure is PyBullet's"
+    )
+    assert f"{100 * expected:.2f} % | 19.86 % (PyBullet) |" in report, "the paper's, elsewhere"
     assert (tmp_path / "report" / "q_values.png").is_file()
     # Measuring changes nothing about the run itself.
     plain = Trainer(_config(q_error=False), threads=1)

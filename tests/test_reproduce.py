@@ -83,7 +83,7 @@ def test_reproduce_resumes_after_a_kill_and_writes_the_report(tmp_path):
     assert steps == [150, 300, 450, 600, 750, 900], "resumed where it stopped, nothing twice"
     report = (root / "report" / "report.md").read_text()
     assert "TD3 + r^d |" in report and "TD3 + r^d + r̂^g" in report
-    assert "1592.06 ± 578.32" in report, "the paper's number as a reference"
+    assert "| 1592.06 ± 578.32 |" in report, "the paper's number as a reference (its simulator)"
     assert "## Gait similarity to humans" in report
     assert (root / "report" / "learning_curves.png").stat().st_size > 10_000
     again = subprocess.run(_reproduce(root, 900), capture_output=True, text=True, timeout=300)
@@ -93,9 +93,9 @@ def test_reproduce_resumes_after_a_kill_and_writes_the_report(tmp_path):
 def test_report_command_on_runs(tmp_path):
     runner = CliRunner()
     dirs = []
-    for seed in (0, 1):
+    for seed, backend in ((0, "mujoco"), (1, "mujoco"), (2, "pybullet")):
         run = tmp_path / f"s{seed}"
-        args = ["run", "--backend", "mujoco", "--agent", "td3", "--reward", "paper_rd"]
+        args = ["run", "--backend", backend, "--agent", "td3", "--reward", "paper_rd"]
         args += ["--seed", str(seed), "--steps", "300", *TINY.split(), "--no-progress"]
         args += ["--threads", "1", "--out", str(run)]
         assert runner.invoke(app, args).exit_code == 0
@@ -104,7 +104,23 @@ def test_report_command_on_runs(tmp_path):
     assert result.exit_code == 0, result.output
     text = (tmp_path / "rep" / "report.md").read_text()
     assert "| bipedbench/Walker2d-mujoco-v2 | TD3 + r^d | 2 (2) | 300 |" in text
+    assert "| bipedbench/Walker2d-pybullet-v2 | TD3 + r^d | 1 (1) | 300 |" in text
     assert "0/2" in text, "walking seeds"
+    # The paper's figure is PyBullet's: beside a MuJoCo row it says so.
+    mujoco_row, pybullet_row = (next(r for r in text.splitlines() if f"-{b}-v2 |" in r)
+                                for b in ("mujoco", "pybullet"))  # fmt: skip
+    assert mujoco_row.endswith("| 1592.06 ± 578.32 (PyBullet) |")
+    assert pybullet_row.endswith("| 1592.06 ± 578.32 |")
+    # The similarity table names the simulator when the runs are on more than one.
+    from bipedbench.report import _similarity_md, read_run
+
+    joints = {k: {"cosine": 0.5, "dtw_deg": 3.0} for k in ("hip", "knee", "ankle")}
+    data = {"joints": joints, "score": 0.5, "cadence_steps_per_min": 100.0, "speed_m_per_s": 1.2}
+    runs = [read_run(d) for d in dirs]
+    mixed = _similarity_md(runs, {d: data for d in dirs}, "walker2d")
+    assert "| seed | trained on |" in mixed and "| TD3 + r^d | 2 | pybullet | 0.500 |" in mixed
+    same = _similarity_md(runs[:2], {d: data for d in dirs}, "walker2d")
+    assert "trained on" not in same and "| TD3 + r^d | 1 | 0.500 |" in same
     bad = runner.invoke(app, ["report", str(tmp_path / "nothing")])
     assert bad.exit_code == 1 and "not a readable run directory" in bad.output
 
