@@ -155,7 +155,7 @@ def ema(values: np.ndarray, weight: float = 0.8) -> np.ndarray:
 
 def method_label(agent: str, reward: str) -> str:
     name = paper.method_of(agent, reward)
-    return paper.METHODS[name].label if name else f"{agent} + {reward}"
+    return paper.ALL_METHODS[name].label if name else f"{agent} + {reward}"
 
 
 def plot_learning_curves(

@@ -234,3 +234,16 @@ def test_a_resumed_q_error_run_measures_what_the_uninterrupted_run_does(
 
     assert table("run") == table("ref")
     assert sum(1 for r in table("ref") if r["true_q"]) == 4
+
+
+def test_every_paper_method_has_a_report_label():
+    """The Q-value-error runs of ATD3 and ATD3_RNN (on r^d) are paper methods too."""
+    from bipedbench.paper import ALL_METHODS
+    from bipedbench.report import method_label
+
+    assert method_label("atd3", "paper_rd") == "ATD3 + r^d"
+    assert method_label("atd3_rnn", "paper_rd") == "ATD3_RNN + r^d"
+    assert {method_label(m.agent, m.reward) for m in ALL_METHODS.values()} == {
+        m.label for m in ALL_METHODS.values()
+    }
+    assert method_label("mine", "paper") == "mine + paper"
