@@ -22,8 +22,8 @@ runner = CliRunner()
 SMALL = ["--agent", "td3", "--hidden-sizes", "8,8", "--eval-episodes", "2", "--threads", "1"]
 
 
-def train(out: Path, seed: int, steps: int = 300) -> Path:
-    args = ["run", "--backend", "mujoco", *SMALL, "--seed", str(seed), "--steps", str(steps)]
+def train(out: Path, seed: int, steps: int = 300, backend: str = "mujoco") -> Path:
+    args = ["run", "--backend", backend, *SMALL, "--seed", str(seed), "--steps", str(steps)]
     args += ["--start-steps", "150", "--eval-every", "150", "--no-progress", "--out", str(out)]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
@@ -200,10 +200,7 @@ def test_submit_refuses_what_cannot_be_submitted(tmp_path):
     with pytest.raises(ValueError, match="has not finished"):
         make_submission([unfinished], tmp_path / "x.zip")
     finished = train(tmp_path / "f", 0)
-    other = tmp_path / "o"
-    args = ["run", "--backend", "pybullet", *SMALL, "--steps", "300", "--start-steps", "150",
-            "--eval-every", "150", "--no-progress", "--out", str(other)]  # fmt: skip
-    assert runner.invoke(app, args).exit_code == 0
+    other = train(tmp_path / "o", 0, backend="pybullet")
     with pytest.raises(ValueError, match="one method on one env"):
         make_submission([finished, other], tmp_path / "x.zip")
     (finished / "best_policy.pt").unlink()
@@ -221,25 +218,7 @@ def test_submit_add_to_extends_a_submission_with_new_seeds(archive, tmp_path):
     again = train(tmp_path / "again", 1)
     result = runner.invoke(app, ["submit", str(again), "-o", str(board), "--add-to", str(board)])
     assert result.exit_code == 1 and "already has seed(s) [1]" in result.output
-    other = tmp_path / "other"
-    args = [
-        "run",
-        "--backend",
-        "pybullet",
-        *SMALL,
-        "--seed",
-        "3",
-        "--steps",
-        "300",
-        "--start-steps",
-        "150",
-        "--eval-every",
-        "150",
-        "--no-progress",
-        "--out",
-        str(other),
-    ]
-    assert runner.invoke(app, args).exit_code == 0
+    other = train(tmp_path / "other", 3, backend="pybullet")
     result = runner.invoke(app, ["submit", str(other), "-o", str(board), "--add-to", str(board)])
     assert result.exit_code == 1 and "differ in env id" in result.output
     assert board.read_bytes() == before, "a refused extension leaves the submission as it was"

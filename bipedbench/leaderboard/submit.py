@@ -97,8 +97,10 @@ def make_submission(
 
     With ``add_to`` (an existing submission, verified like any other: schema, paths, hashes)
     the new seeds join its seeds: they must be the same method on the same env and bring
-    seeds it does not have; its header (bipedbench version, commit, hardware, description)
-    stays, and ``out`` may be ``add_to`` itself."""
+    seeds it does not have; its header (bipedbench version, commit, hardware, and the
+    description and link unless new ones are given) stays, and ``out`` may be ``add_to``
+    itself. The archive is written beside ``out`` and moved into place, so a failed write
+    leaves ``out`` as it was."""
     if not run_dirs:
         raise SubmissionError("give at least one run directory")
     entries, blobs, first = [], {}, None
@@ -135,11 +137,14 @@ def make_submission(
     submission["files"] = {name: sha256(data) for name, data in sorted(blobs.items())}
     out.parent.mkdir(parents=True, exist_ok=True)
     partial = out.with_name(out.name + ".partial")
-    with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
-        zf.writestr("submission.json", json.dumps(submission, indent=2) + "\n")
-        for name, data in sorted(blobs.items()):
-            zf.writestr(name, data)
-    partial.replace(out)
+    try:
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:
+            zf.writestr("submission.json", json.dumps(submission, indent=2) + "\n")
+            for name, data in sorted(blobs.items()):
+                zf.writestr(name, data)
+        partial.replace(out)
+    finally:
+        partial.unlink(missing_ok=True)
     return submission
 
 
