@@ -157,6 +157,11 @@ class ATD3RNN:
         return self.actor(obs_tensor(obs_window, self.device))[0].cpu().numpy()
 
     @torch.no_grad()
+    def act_batch(self, obs_windows: np.ndarray) -> np.ndarray:
+        """Deterministic actions ``(B, act_dim)`` for windows ``(B, T, obs_dim)``."""
+        return self.actor(obs_tensor(obs_windows, self.device, batched=True)).cpu().numpy()
+
+    @torch.no_grad()
     def q_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """The critic value the paper's Q-error uses: (Q1 + Q2)/2 of the windows
         ``(B, T, obs_dim)``, ``(B,)``."""

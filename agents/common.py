@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar, Protocol, runtime_checkable
 
@@ -74,11 +74,21 @@ class Agent(Protocol):
         ...
 
     # Optional: ``q_estimate(obs (B, T, obs_dim), action (B, act_dim)) -> (B,)``, the critic
-    # value that ``bipedbench run --q-error`` compares with the true discounted return.
+    # value that ``bipedbench run --q-error`` compares with the true discounted return, and
+    # ``act_batch(obs_windows (B, T, obs_dim)) -> (B, act_dim)``, ``act`` for B windows in one
+    # call (the true-Q rollouts then run side by side; without it, one ``act`` per window).
 
     def load_state_dict(self, state: Mapping[str, Any]) -> None:
         """Restores what :meth:`state_dict` returned."""
         ...
+
+
+def policy_batch(agent: Agent) -> Callable[[np.ndarray], np.ndarray]:
+    """``agent.act_batch``, or one ``act`` per window for an agent without it."""
+    batch = getattr(agent, "act_batch", None)
+    if batch is not None:
+        return batch
+    return lambda windows: np.stack([agent.act(w) for w in windows])
 
 
 def check_hyperparameters(config: Any) -> None:
@@ -344,9 +354,11 @@ def linear(x: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.T
     return y.view(*x.shape[:-1], out)
 
 
-def obs_tensor(obs_window: np.ndarray, device: torch.device) -> torch.Tensor:
-    """One ``(T, obs_dim)`` window as a ``(1, T, obs_dim)`` float32 tensor on ``device``."""
-    return torch.as_tensor(np.asarray(obs_window, np.float32), device=device).unsqueeze(0)
+def obs_tensor(obs_window: np.ndarray, device: torch.device, batched: bool = False) -> torch.Tensor:
+    """One ``(T, obs_dim)`` window as a ``(1, T, obs_dim)`` float32 tensor on ``device``
+    (``batched``: windows ``(B, T, obs_dim)`` as they are)."""
+    x = torch.as_tensor(np.asarray(obs_window, np.float32), device=device)
+    return x if batched else x.unsqueeze(0)
 
 
 def modules_state(owner: object, names: Sequence[str]) -> dict[str, Any]:

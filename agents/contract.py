@@ -111,6 +111,12 @@ def check_agent(name: str, agent: Any, obs_dim: int, act_dim: int) -> None:
     action = np.asarray(agent.act(np.zeros((window, obs_dim), np.float32)))
     if action.shape != (act_dim,) or not np.isfinite(action).all():
         raise _fail(name, f"act() must return {act_dim} finite numbers, got shape {action.shape}")
+    if hasattr(agent, "act_batch"):
+        windows = np.random.default_rng(0).standard_normal((2, window, obs_dim)).astype(np.float32)
+        actions = np.asarray(agent.act_batch(windows))
+        one_by_one = np.stack([np.asarray(agent.act(w)) for w in windows])
+        if actions.shape != (2, act_dim) or not np.allclose(actions, one_by_one, atol=1e-5):
+            raise _fail(name, "act_batch(windows) must equal act() of each window, stacked")
     check_state(name, agent.state_dict())
     try:
         trial = copy.deepcopy(agent)

@@ -107,6 +107,11 @@ class TD3:
         return self.actor(obs)[0].cpu().numpy()
 
     @torch.no_grad()
+    def act_batch(self, obs_windows: np.ndarray) -> np.ndarray:
+        """Deterministic actions ``(B, act_dim)`` for windows ``(B, T, obs_dim)``."""
+        return self.actor(obs_tensor(obs_windows, self.device, batched=True)[:, -1]).cpu().numpy()
+
+    @torch.no_grad()
     def q_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """The critic value the paper's Q-error uses: Q1 (the actor's critic), ``(B,)``
         for windows ``(B, T, obs_dim)`` (the newest observation of each)."""

@@ -310,6 +310,13 @@ def run(
     q_error_horizon: Annotated[
         int, typer.Option(help="Steps per true-Q rollout at most.")
     ] = _TRAIN.q_error_horizon,
+    q_error_envs: Annotated[
+        int,
+        typer.Option(
+            help="True-Q rollouts stepped side by side, the policy batched over them (the same "
+            "rollouts as one at a time up to float rounding; may be given with --resume)."
+        ),
+    ] = _TRAIN.q_error_envs,
     resume: Annotated[
         Path | None,
         typer.Option(help="Continue the run in this directory from its last checkpoint."),
@@ -335,12 +342,13 @@ def run(
     try:
         threads_arg = parse_threads(threads)
         if resume is not None:
-            allowed = {"resume", "steps", "device", "progress", "threads", "seeds"}
+            allowed = {"resume", "steps", "device", "progress", "threads", "seeds", "q_error_envs"}
             given = [_flag(p) for p in ctx.params if p not in allowed and _given(ctx, p)]
             if given or ctx.args:
                 raise ConfigError(
                     "--resume continues a run with its saved config.json; only --steps, --device, "
-                    "--threads, --[no-]progress (and --seeds, for a batched run) may be given, "
+                    "--threads, --q-error-envs, --[no-]progress (and --seeds, for a batched run) "
+                    "may be given, "
                     f"not {', '.join(given + ctx.args)}"
                 )
             batched_root = batched_seeds(resume)
@@ -359,6 +367,8 @@ def run(
                 config.train.steps = steps
             if _given(ctx, "device"):
                 config.device = device
+            if _given(ctx, "q_error_envs"):
+                config.train.q_error_envs = q_error_envs
             if batched_root is not None:
                 _run_batched(config, batched_root, threads_arg, resume, progress, resume=True)
                 return
@@ -398,6 +408,7 @@ def run(
                 q_error_every=q_error_every,
                 q_error_states=q_error_states,
                 q_error_horizon=q_error_horizon,
+                q_error_envs=q_error_envs,
             )
             config = RunConfig(
                 agent,

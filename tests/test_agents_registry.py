@@ -166,6 +166,12 @@ BROKEN = {
          "self.config, self.window, self.act_dim = config, 0, act_dim"),
         "`window` must be an int ≥ 1",
     ),
+    "act_batch disagrees with act": (
+        ("    def update(self, batch):\n",
+         "    def act_batch(self, windows):\n        return np.zeros((len(windows), self.act_dim))"
+         "\n\n    def update(self, batch):\n"),
+        "act_batch(windows) must equal act() of each window",
+    ),
 }  # fmt: skip
 
 

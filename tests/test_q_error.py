@@ -17,6 +17,7 @@ from bipedbench.analysis.q_error import (
     last_window_mean_abs,
     normalised_error,
     true_q,
+    true_q_lockstep,
 )
 from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
 from tests.conftest import BACKEND_NAMES
@@ -103,6 +104,46 @@ def test_restored_states_replay_the_transition_exactly(backend):
     np.testing.assert_array_equal(obs, obs2)
     assert reward == reward2
     env.close()
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_lockstep_rollouts_are_the_one_at_a_time_rollouts(backend):
+    """Rollouts stepped side by side in 4 envs (11 states: the last batch is short), the
+    policy called once per step for all: the same true Q as :func:`true_q`, to the bit, for
+    a policy that treats each window on its own (an agent's batched forward pass is allowed
+    float rounding on top, agents/contract.py). Some rollouts fall before the horizon."""
+    env_id = f"bipedbench/Walker2d-{backend}-v1"
+    owner = gym.make(env_id).unwrapped
+    owner.reset(seed=0)
+    rng = np.random.default_rng(2)
+    obs_dim = owner.observation_space.shape[0]
+    states = []
+    for i in range(11):
+        for _ in range(int(rng.integers(3, 9))):
+            if owner.step(rng.uniform(-0.5, 0.5, 6))[2]:
+                owner.reset(seed=i)
+        window = rng.normal(size=(2, obs_dim))
+        states.append(StoredState(owner.snapshot(), rng.uniform(-1, 1, 6), window))
+
+    def policy_batch(windows):
+        return np.tanh(0.3 * windows[:, -1, 8:14] - windows[:, 0, :6])
+
+    def policy(window):
+        return policy_batch(window[None])[0]
+
+    horizon, offset = 60, -0.5
+    one_by_one = [true_q(owner, s, policy, GAMMA, horizon, offset) for s in states]
+    others = [gym.make(env_id).unwrapped for _ in range(3)]
+    for other in others:
+        other.reset(seed=5)
+    lockstep = true_q_lockstep(
+        [owner, *others], owner, states, policy_batch, GAMMA, horizon, offset
+    )
+    assert lockstep == one_by_one
+    full = (1 - GAMMA**horizon) / (1 - GAMMA)
+    assert min(one_by_one) < 0.5 * full, "a rollout that falls early"
+    for env in [owner, *others]:
+        env.close()
 
 
 def _config(**train) -> RunConfig:

@@ -25,6 +25,7 @@ and the current policy followed, the discounted training reward summed. Decided 
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -136,6 +137,53 @@ def true_q(
         window[-1] = obs
         action = policy(window)
     return discounted_return(np.array(rewards), gamma)
+
+
+def true_q_lockstep(
+    envs: Sequence[Any],
+    owner: Any,
+    states: Sequence[StoredState],
+    policy_batch: Callable[[np.ndarray], np.ndarray],
+    gamma: float,
+    horizon: int,
+    reward_offset: float = 0.0,
+    scale=lambda a: a,
+) -> list[float]:
+    """:func:`true_q` of every state, ``len(envs)`` rollouts at a time stepped side by side
+    and ``policy_batch`` (windows ``(B, T, obs_dim)`` → actions ``(B, act_dim)``) called
+    once per step for all of them: one batched forward pass instead of B, which is most of
+    a step's cost for a GRU policy. The states were taken in ``owner`` (``envs[0]``, or an
+    env of the same model); any other env gets them through ``snapshot_to_arrays`` (exact).
+    The rollouts are :func:`true_q`'s up to the float rounding of a batched forward pass;
+    with one env they are identical."""
+    trues: list[float] = []
+    for start in range(0, len(states), len(envs)):
+        chunk = states[start : start + len(envs)]
+        for env, s in zip(envs, chunk, strict=False):
+            if env is owner:
+                env.restore(s.snapshot)
+            else:
+                env.restore(env.snapshot_from_arrays(owner.snapshot_to_arrays(s.snapshot)))
+        windows = np.stack([np.array(s.window, copy=True) for s in chunk])
+        actions = [s.action for s in chunk]
+        rewards: list[list[float]] = [[] for _ in chunk]
+        running = list(range(len(chunk)))
+        for _ in range(horizon):
+            still = []
+            for i in running:
+                obs, reward, terminated, _truncated, _ = envs[i].step(scale(actions[i]))
+                rewards[i].append(float(reward) + reward_offset)
+                if not terminated:
+                    windows[i, :-1] = windows[i, 1:]
+                    windows[i, -1] = obs
+                    still.append(i)
+            running = still
+            if not running:
+                break
+            for i, action in zip(running, policy_batch(windows[running]), strict=True):
+                actions[i] = action
+        trues += [discounted_return(np.array(r), gamma) for r in rewards]
+    return trues
 
 
 @dataclass(frozen=True)

@@ -35,7 +35,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from bipedbench.agents.common import Batch
+from bipedbench.agents.common import Batch, policy_batch
 from bipedbench.agents.seed_stack import SeedStack
 from bipedbench.training.checkpoint import CsvLog
 from bipedbench.training.config import RunConfig
@@ -83,6 +83,9 @@ class SeedAgentView:
 
     def act(self, obs_window: np.ndarray) -> np.ndarray:
         return self._current().act(obs_window)
+
+    def act_batch(self, obs_windows: np.ndarray) -> np.ndarray:
+        return policy_batch(self._current())(obs_windows)
 
     def q_estimate(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return self._current().q_estimate(obs, action)

@@ -63,6 +63,10 @@ class TrainConfig:
     """Restored states per true-Q measurement."""
     q_error_horizon: int = 500
     """Steps per true-Q rollout at most."""
+    q_error_envs: int = 16
+    """True-Q rollouts stepped side by side, the policy acting for all of them in one batched
+    call (``analysis.q_error.true_q_lockstep``). An execution setting like ``--threads``:
+    the same rollouts as one at a time up to the float rounding of a batched forward pass."""
 
     def resolved(self, robot: str | None) -> TrainConfig:
         """A copy with the paper's per-robot values filled in and every value checked."""
@@ -79,7 +83,7 @@ class TrainConfig:
     def validate(self) -> None:
         """Raises :class:`ConfigError` for values outside their domain."""
         positive = ("steps", "eval_every", "eval_episodes", "batch_size", "checkpoint_every")
-        positive += ("q_error_every", "q_error_states", "q_error_horizon")
+        positive += ("q_error_every", "q_error_states", "q_error_horizon", "q_error_envs")
         for name in positive:
             value = getattr(self, name)
             if value is not None and value <= 0:

@@ -28,11 +28,12 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 
 from bipedbench.agents import get_agent
-from bipedbench.agents.common import Batch
+from bipedbench.agents.common import Batch, policy_batch
 from bipedbench.agents.contract import check_agent, check_update_result
 from bipedbench.analysis.q_error import (
     QErrorConfig,
@@ -41,7 +42,7 @@ from bipedbench.analysis.q_error import (
     last_window_mean_abs,
     normalised_error,
     pack_states,
-    true_q,
+    true_q_lockstep,
     unpack_states,
 )
 from bipedbench.rewards.spec import parse_reward_spec
@@ -249,6 +250,7 @@ class Trainer:
                 train.q_error_states, np.random.default_rng([train.seed, 2])
             )
             self.q_rng = np.random.default_rng([train.seed, 3])
+        self._q_env_pool: list[gym.Env] = []
         self.state = LoopState()
         self.run_dir: Path | None = None
         # A seed of a batched run (training/batched.py) draws its updates' noise from its
@@ -453,6 +455,9 @@ class Trainer:
         write_json(self.run_dir / "summary.json", {**summary, "wall_time": self._wall_time()})
         if self.tensorboard is not None:
             self.tensorboard.close()
+        for env in self._q_env_pool:
+            env.close()
+        self._q_env_pool = []
         return self.eval_log.rows()
 
     def _wall_time(self) -> float:
@@ -624,12 +629,17 @@ class Trainer:
             env = self.env.unwrapped
             current = env.snapshot()
             offset = parse_reward_spec(self.config.reward).offset
-            policy = self.agent.act
             gamma = getattr(self.agent_config, "gamma", 0.99)
-            trues = [
-                true_q(env, s, policy, gamma, cfg.q_error_horizon, offset, self.scale)
-                for s in states
-            ]
+            trues = true_q_lockstep(
+                self._q_envs(),
+                env,
+                states,
+                policy_batch(self.agent),
+                gamma,
+                cfg.q_error_horizon,
+                offset,
+                self.scale,
+            )
             env.restore(current)
             on_states = self._q_estimate(
                 np.stack([s.window for s in states]), np.stack([s.action for s in states])
@@ -643,6 +653,13 @@ class Trainer:
             }
         row["seconds"] = time.perf_counter() - t0
         self.q_log.append(row)
+
+    def _q_envs(self) -> list[Any]:
+        """The training env and ``q_error_envs − 1`` more of its kind for the true-Q
+        rollouts, made on first use."""
+        extra = self.config.train.q_error_envs - 1 - len(self._q_env_pool)
+        self._q_env_pool += [make_env(self.config.env) for _ in range(max(extra, 0))]
+        return [self.env.unwrapped] + [e.unwrapped for e in self._q_env_pool]
 
     def _q_estimate(self, obs: np.ndarray, action: np.ndarray) -> float:
         to = lambda a: torch.from_numpy(np.ascontiguousarray(a, np.float32)).to(self.device)  # noqa: E731
