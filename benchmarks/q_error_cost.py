@@ -9,6 +9,14 @@ reservoir of 1,000 snapshots taken along random-action episodes (PyBullet keeps 
 true-Q rollouts of a fixed policy (zero action) from those states::
 
     python benchmarks/q_error_cost.py --write
+
+With ``--policy-run RUN`` (repeatable; a trained run with ``best_policy.pt``), also the
+time of one true-Q measurement of that policy, one rollout at a time against
+``--q-error-envs`` rollouts side by side with the policy batched over them
+(``true_q_lockstep``, the trainer's way), from ``--policy-states`` states sampled along
+``--transitions`` steps of the policy with exploration noise 0.1 (as training does)::
+
+    python benchmarks/q_error_cost.py --policy-run runs/paper/atd3_rnn_rd/s0 --write
 """
 
 from __future__ import annotations
@@ -17,15 +25,23 @@ import argparse
 import platform
 import resource
 import time
+from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch
 from results_file import update_results
 
 import bipedbench  # noqa: F401
-from bipedbench.analysis.q_error import StateReservoir, StoredState, true_q
+from bipedbench.agents.common import policy_batch
+from bipedbench.analysis.q_error import StateReservoir, StoredState, true_q, true_q_lockstep
+from bipedbench.rewards.spec import parse_reward_spec
+from bipedbench.training.environment import ActionScaler, ObsWindow, make_env
+from bipedbench.training.runs import read_run_config, restore_agent
 
 START, END = "<!-- q_error_cost:start -->", "<!-- q_error_cost:end -->"
+LOCKSTEP = "<!-- q_error_lockstep:start -->", "<!-- q_error_lockstep:end -->"
 
 
 def rss_bytes() -> int:
@@ -59,13 +75,97 @@ def measure(backend: str, states: int, transitions: int, horizon: int) -> dict[s
     return {"bytes": after - before, "seconds": seconds, "states": len(reservoir.states())}
 
 
+def cpu_name() -> str:
+    with open("/proc/cpuinfo") as f:
+        names = [line.split(":", 1)[1].strip() for line in f if line.startswith("model name")]
+    return names[0] if names else platform.machine()
+
+
+def measure_lockstep(
+    run: Path, states: int, transitions: int, horizon: int, envs: int
+) -> dict[str, Any]:
+    """One true-Q measurement of ``run``'s best policy, with 1 env and with ``envs``."""
+    config = read_run_config(run)
+    env = make_env(config.env)
+    agent, step = restore_agent(run, env, "best")
+    scale = ActionScaler(env.action_space)
+    rng = np.random.default_rng(0)
+    reservoir = StateReservoir(states, np.random.default_rng(1))
+    window = ObsWindow(agent.window, env.observation_space.shape[0])
+    window.reset(env.reset(seed=0)[0])
+    for i in range(transitions):
+        noise = rng.normal(0.0, 0.1, env.action_space.shape[0])
+        action = np.clip(agent.act(window.value) + noise, -1.0, 1.0)
+        if (slot := reservoir.offer()) is not None:
+            snapshot = env.unwrapped.snapshot()
+            reservoir.put(slot, StoredState(snapshot, action, window.value.copy()))
+        obs, _, terminated, truncated, _ = env.step(scale(action))
+        window.push(obs)
+        if terminated or truncated:
+            window.reset(env.reset(seed=i)[0])
+    offset = parse_reward_spec(config.reward).offset
+    pool = [env.unwrapped] + [make_env(config.env).unwrapped for _ in range(envs - 1)]
+    out: dict[str, Any] = {"agent": config.agent, "step": step, "gym_id": env.spec.id}
+    for k in (1, envs):
+        t0 = time.perf_counter()
+        trues = true_q_lockstep(
+            pool[:k], pool[0], reservoir.states(), policy_batch(agent), 0.99, horizon, offset, scale
+        )
+        out[k] = (time.perf_counter() - t0, np.array(trues))
+    for e in pool:
+        e.close()
+    return out
+
+
+def lockstep_section(args: argparse.Namespace) -> str:
+    k = args.q_error_envs
+    lines = [
+        f"| run | policy | env | states | 1 env | {k} envs side by side | speed-up "
+        "| mean true Q (1 / side by side) | max \\|Δ true Q\\| |",
+        "|---|---|---|---:|---:|---:|---:|---|---:|",
+    ]
+    for run in args.policy_run:
+        r = measure_lockstep(run, args.policy_states, args.transitions, args.horizon, k)
+        (t1, q1), (tk, qk) = r[1], r[k]
+        lines.append(
+            f"| `{run}` | {r['agent']}, best (step {r['step']:,}) | {r['gym_id']} | "
+            f"{len(q1)} | {t1:.1f} s | {tk:.1f} s | {t1 / tk:.2f}× | {q1.mean():.3f} / "
+            f"{qk.mean():.3f} | {np.abs(q1 - qk).max():.2g} |"
+        )
+    runs = " ".join(f"--policy-run {r}" for r in args.policy_run)
+    return (
+        f"{LOCKSTEP[0]}\n## `--q-error`: true-Q rollouts one at a time and side by side\n\n"
+        f"Command: `python benchmarks/q_error_cost.py {runs} --policy-states "
+        f"{args.policy_states} --transitions {args.transitions} --horizon {args.horizon} "
+        f"--q-error-envs {k} --write`. {cpu_name()}, torch "
+        f"{torch.__version__}, {torch.get_num_threads()} thread(s). States sampled along "
+        f"{args.transitions:,} steps of the policy with exploration noise 0.1; a rollout runs "
+        f"until the robot falls or {args.horizon} steps. Side by side, the policy acts for all "
+        "rollouts in one batched call: the same rollouts up to the float rounding of a batched "
+        "forward pass, which is what the last column shows.\n\n"
+        + "\n".join(lines)
+        + f"\n{LOCKSTEP[1]}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--states", type=int, default=1000)
     parser.add_argument("--transitions", type=int, default=20_000)
     parser.add_argument("--horizon", type=int, default=500)
     parser.add_argument("--write", action="store_true")
+    parser.add_argument("--policy-run", type=Path, action="append", default=[])
+    parser.add_argument("--policy-states", type=int, default=200)
+    parser.add_argument("--q-error-envs", type=int, default=16)
+    parser.add_argument("--threads", type=int, default=1)
     args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    if args.policy_run:
+        section = lockstep_section(args)
+        print(section)
+        if args.write:
+            update_results(section, *LOCKSTEP)
+        return
     lines = [
         "| backend | states kept | transitions offered | reservoir memory (RSS growth) "
         "| per state | one true-Q measurement (zero-action rollouts) |",

@@ -288,3 +288,35 @@ def test_every_paper_method_has_a_report_label():
         m.label for m in ALL_METHODS.values()
     }
     assert method_label("mine", "paper") == "mine + paper"
+
+
+def test_q_error_envs_is_an_execution_setting_that_resume_accepts(tmp_path):
+    """`--q-error-envs` on a fresh run and, like --threads, changed on --resume: the run
+    goes on with the new value and its q_error.csv continues."""
+    from typer.testing import CliRunner
+
+    from bipedbench.cli import app
+
+    out = tmp_path / "run"
+    args = ["run", "--backend", "mujoco", "--agent", "atd3_rnn", "--reward", "paper_rd"]
+    args += ["--actor-gru", "8", "--actor-hidden", "8", "--critic-gru", "8"]
+    args += ["--critic-action", "4", "--critic-hidden", "8", "--steps", "500"]
+    args += ["--start-steps", "300", "--eval-every", "250", "--eval-episodes", "1"]
+    args += ["--q-error", "--q-error-every", "250", "--q-error-states", "6"]
+    args += ["--q-error-horizon", "20", "--q-error-envs", "1", "--threads", "1"]
+    args += ["--no-progress", "--out", str(out)]
+    runner = CliRunner()
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    config = json.loads((out / "config.json").read_text())
+    assert config["run"]["train"]["q_error_envs"] == 1
+    resume = ["run", "--resume", str(out), "--steps", "750", "--q-error-envs", "4"]
+    result = runner.invoke(app, [*resume, "--threads", "1", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    config = json.loads((out / "config.json").read_text())
+    assert config["run"]["train"]["q_error_envs"] == 4
+    with (out / "q_error.csv").open() as f:
+        measured = [int(r["step"]) for r in csv.DictReader(f) if r["true_q"]]
+    assert measured == [250, 500, 750]
+    result = runner.invoke(app, ["run", "--resume", str(out), "--q-error-envs", "0"])
+    assert result.exit_code != 0 and "q_error_envs must be a positive" in result.output
