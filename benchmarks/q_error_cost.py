@@ -22,6 +22,7 @@ time of one true-Q measurement of that policy, one rollout at a time against
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import resource
 import time
@@ -106,12 +107,13 @@ def measure_lockstep(
     offset = parse_reward_spec(config.reward).offset
     pool = [env.unwrapped] + [make_env(config.env).unwrapped for _ in range(envs - 1)]
     out: dict[str, Any] = {"agent": config.agent, "step": step, "gym_id": env.spec.id}
-    for k in (1, envs):
+    for k in (1, envs, envs, 1):  # ABBA: drift in the machine's speed hits both alike
         t0 = time.perf_counter()
         trues = true_q_lockstep(
             pool[:k], pool[0], reservoir.states(), policy_batch(agent), 0.99, horizon, offset, scale
         )
-        out[k] = (time.perf_counter() - t0, np.array(trues))
+        seconds, previous = time.perf_counter() - t0, out.get(k, ([], None))[0]
+        out[k] = ([*previous, seconds], np.array(trues))
     for e in pool:
         e.close()
     return out
@@ -127,10 +129,11 @@ def lockstep_section(args: argparse.Namespace) -> str:
     for run in args.policy_run:
         r = measure_lockstep(run, args.policy_states, args.transitions, args.horizon, k)
         (t1, q1), (tk, qk) = r[1], r[k]
+        times = lambda t: " + ".join(f"{x:.1f}" for x in t) + " s"  # noqa: E731
         lines.append(
             f"| `{run}` | {r['agent']}, best (step {r['step']:,}) | {r['gym_id']} | "
-            f"{len(q1)} | {t1:.1f} s | {tk:.1f} s | {t1 / tk:.2f}× | {q1.mean():.3f} / "
-            f"{qk.mean():.3f} | {np.abs(q1 - qk).max():.2g} |"
+            f"{len(q1)} | {times(t1)} | {times(tk)} | {sum(t1) / sum(tk):.2f}× | "
+            f"{q1.mean():.3f} / {qk.mean():.3f} | {np.abs(q1 - qk).max():.2g} |"
         )
     runs = " ".join(f"--policy-run {r}" for r in args.policy_run)
     return (
@@ -138,7 +141,9 @@ def lockstep_section(args: argparse.Namespace) -> str:
         f"Command: `python benchmarks/q_error_cost.py {runs} --policy-states "
         f"{args.policy_states} --transitions {args.transitions} --horizon {args.horizon} "
         f"--q-error-envs {k} --write`. {cpu_name()}, torch "
-        f"{torch.__version__}, {torch.get_num_threads()} thread(s). States sampled along "
+        f"{torch.__version__}, {torch.get_num_threads()} thread(s), load average "
+        f"{os.getloadavg()[0]:.2f} at the end. Each way timed twice, in the order one, side "
+        "by side, side by side, one. States sampled along "
         f"{args.transitions:,} steps of the policy with exploration noise 0.1; a rollout runs "
         f"until the robot falls or {args.horizon} steps. Side by side, the policy acts for all "
         "rollouts in one batched call: the same rollouts up to the float rounding of a batched "
