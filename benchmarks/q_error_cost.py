@@ -107,13 +107,14 @@ def measure_lockstep(
     offset = parse_reward_spec(config.reward).offset
     pool = [env.unwrapped] + [make_env(config.env).unwrapped for _ in range(envs - 1)]
     out: dict[str, Any] = {"agent": config.agent, "step": step, "gym_id": env.spec.id}
+    seconds: dict[int, list[float]] = {1: [], envs: []}
     for k in (1, envs, envs, 1):  # ABBA: drift in the machine's speed hits both alike
         t0 = time.perf_counter()
         trues = true_q_lockstep(
             pool[:k], pool[0], reservoir.states(), policy_batch(agent), 0.99, horizon, offset, scale
         )
-        seconds, previous = time.perf_counter() - t0, out.get(k, ([], None))[0]
-        out[k] = ([*previous, seconds], np.array(trues))
+        seconds[k].append(time.perf_counter() - t0)
+        out[k] = (seconds[k], np.array(trues))
     for e in pool:
         e.close()
     return out

@@ -140,6 +140,20 @@ def test_lockstep_rollouts_are_the_one_at_a_time_rollouts(backend):
         [owner, *others], owner, states, policy_batch, GAMMA, horizon, offset
     )
     assert lockstep == one_by_one
+    # By hand, for two of the states: the rollout reads the window it keeps up to date.
+    for j, s in enumerate(states[:2]):
+        owner.restore(s.snapshot)
+        window, action, rewards = s.window.copy(), s.action, []
+        for _ in range(horizon):
+            obs, reward, terminated, *_ = owner.step(action)
+            rewards.append(reward + offset)
+            if terminated:
+                break
+            window = np.concatenate([window[1:], obs[None]])
+            action = policy(window)
+        assert one_by_one[j] == pytest.approx(
+            sum(r * GAMMA**k for k, r in enumerate(rewards)), rel=1e-12
+        )
     full = (1 - GAMMA**horizon) / (1 - GAMMA)
     assert min(one_by_one) < 0.5 * full, "a rollout that falls early"
     for env in [owner, *others]:

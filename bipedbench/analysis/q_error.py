@@ -124,19 +124,8 @@ def true_q(
     """The discounted return from ``state``: restore, take its action, then follow
     ``policy`` (observation window → action in [-1, 1]) for up to ``horizon`` steps in all,
     stopping at termination; ``reward_offset`` is added to every reward (e.g. −0.5)."""
-    env.restore(state.snapshot)
-    window = np.array(state.window, copy=True)
-    action = state.action
-    rewards = []
-    for _ in range(horizon):
-        obs, reward, terminated, _truncated, _ = env.step(scale(action))
-        rewards.append(float(reward) + reward_offset)
-        if terminated:
-            break
-        window[:-1] = window[1:]
-        window[-1] = obs
-        action = policy(window)
-    return discounted_return(np.array(rewards), gamma)
+    one_by_one = lambda windows: np.stack([policy(w) for w in windows])  # noqa: E731
+    return true_q_lockstep([env], env, [state], one_by_one, gamma, horizon, reward_offset, scale)[0]
 
 
 def true_q_lockstep(
@@ -154,8 +143,8 @@ def true_q_lockstep(
     once per step for all of them: one batched forward pass instead of B, which is most of
     a step's cost for a GRU policy. The states were taken in ``owner`` (``envs[0]``, or an
     env of the same model); any other env gets them through ``snapshot_to_arrays`` (exact).
-    The rollouts are :func:`true_q`'s up to the float rounding of a batched forward pass;
-    with one env they are identical."""
+    With one env the rollouts are one at a time (:func:`true_q`); side by side they are the
+    same up to the float rounding of a batched forward pass."""
     trues: list[float] = []
     for start in range(0, len(states), len(envs)):
         chunk = states[start : start + len(envs)]
