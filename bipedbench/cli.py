@@ -1043,10 +1043,16 @@ leaderboard_app = typer.Typer(help="Verify leaderboard submissions.", rich_marku
 app.add_typer(leaderboard_app, name="leaderboard")
 
 
+_BOARD_EPISODES_HELP = (
+    "Board episodes per seed and table env (the board's reset seeds; the default is the "
+    "board's protocol, fewer only for a quick look)."
+)
+
+
 @leaderboard_app.command("verify")
 def leaderboard_verify(
     archive: Annotated[Path, typer.Argument(help="A submission .zip.")],
-    episodes: Annotated[int, typer.Option(min=1, help="Re-evaluation episodes per seed.")] = 10,
+    episodes: Annotated[int, typer.Option(min=1, help=_BOARD_EPISODES_HELP)] = 100,
     robustness: Annotated[
         bool,
         typer.Option(
@@ -1055,16 +1061,28 @@ def leaderboard_verify(
             "0.02."
         ),
     ] = False,
+    time_budget: Annotated[
+        float, typer.Option(min=1, help="Seconds one seed's measurement on one env may take.")
+    ] = 900.0,
 ) -> None:
-    """Check a submission without trusting it (schema, hashes, paths, tensors, re-evaluation)."""
+    """Check a submission without trusting it (bounded reads, schema, hashes, tensors), then
+    measure every seed on the board's episodes of each table env it is valid for."""
     from bipedbench.leaderboard.verify import verify
 
     try:
-        result = verify(archive, episodes, robustness=robustness)
-    except (ValueError, OSError) as exc:
-        raise _fail(f"rejected: {exc}") from None
-    scores = ", ".join(f"s{k} {v:.1f}" for k, v in sorted(result.reevaluated.items()))
-    typer.echo(f"verified {archive}: {result.submission['env']['id']}, re-evaluated {scores}")
+        result = verify(archive, episodes, robustness=robustness, time_budget=time_budget)
+    except Exception as exc:  # any archive, however broken: one line
+        from bipedbench.leaderboard.build import _one_line
+
+        raise _fail(f"rejected: {_one_line(exc)}") from None
+    for table, scores in result.scores.items():
+        mark = " (trained here)" if table == result.trained_on else ""
+        line = ", ".join(
+            f"s{k} {v.mean_return:.1f}" + ("" if np.isnan(v.walks) else f" ({v.walks:.0%} walk)")
+            for k, v in sorted(scores.items())
+        )
+        typer.echo(f"verified {archive}: {table}{mark}, board return over {episodes} episodes: "
+                   f"{line}")  # fmt: skip
     if result.robustness:
         scores = ", ".join(f"s{k} {v:.3f}" for k, v in sorted(result.robustness.items()))
         typer.echo(f"robustness re-run: {scores}")
@@ -1076,12 +1094,13 @@ def leaderboard_build(
         "leaderboard/submissions"
     ),
     out: Annotated[Path, typer.Option(help="Output directory.")] = Path("leaderboard/site"),
-    episodes: Annotated[int, typer.Option(min=1, help="Re-evaluation episodes per seed.")] = 10,
+    episodes: Annotated[int, typer.Option(min=1, help=_BOARD_EPISODES_HELP)] = 100,
     robustness: Annotated[
         bool, typer.Option(help="Also re-run every claimed robustness grid (slow).")
     ] = False,
 ) -> None:
-    """Verify every submission and write LEADERBOARD.md, index.html and the figures."""
+    """Verify every submission and write LEADERBOARD.md, index.html and the figures (a bad
+    archive is listed as rejected, the rest is built)."""
     from bipedbench.leaderboard.build import build
 
     try:

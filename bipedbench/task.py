@@ -40,6 +40,8 @@ class WalkTaskConfig:
         joint_signs: (6,) per joint, ±1: the action's and the observed joint's sign
             relative to the description's flexion-positive convention (−1 where a model's
             stock convention is the opposite, e.g. Roboschool's knee).
+        leg_length: hip-to-sole length of a straight leg, m; with the episode's duration it
+            sets the thresholds of the ``walks`` verdict (:mod:`bipedbench.analysis.walking`).
     """
 
     reward: DefaultRewardParams
@@ -50,6 +52,7 @@ class WalkTaskConfig:
     progress_sites: tuple[str, ...] = ()
     contacts_observed_late: bool = False
     joint_signs: tuple[float, ...] = (1.0,) * 6
+    leg_length: float = 1.01
 
     def __post_init__(self) -> None:
         if len(self.joint_signs) != ACTION_DIM or any(

@@ -14,7 +14,7 @@ from safetensors.torch import save as save_st
 from typer.testing import CliRunner
 
 from bipedbench.cli import app
-from bipedbench.leaderboard import verify as verify_module
+from bipedbench.leaderboard import archive as archive_module
 from bipedbench.leaderboard.submit import make_submission, sha256
 from bipedbench.leaderboard.verify import verify
 
@@ -74,7 +74,9 @@ def claimed_robustness(archive: Path) -> float:
 def test_round_trip_train_submit_verify(archive):
     result = runner.invoke(app, ["leaderboard", "verify", str(archive)])
     assert result.exit_code == 0, result.output
-    assert "verified" in result.output and "re-evaluated s0" in result.output
+    assert "verified" in result.output and "board return over 100 episodes: s0" in result.output
+    assert "Walker2d-mujoco-v2 (trained here)" in result.output
+    assert "Walker2d-mujoco-v1, board return" in result.output, "v1 is a table of v2's too"
     with zipfile.ZipFile(archive) as zf:
         assert sorted(zf.namelist()) == [
             "seed0.safetensors",
@@ -102,7 +104,13 @@ def _tensor_edit(change):
 
 
 def _inflate(sub):
-    sub["seeds"][0]["best_return"] += 500.0
+    """A claim 500 higher, its curve and final return rewritten to agree (consistent)."""
+    seed = sub["seeds"][0]
+    for point in seed["evaluations"]:
+        if point[0] == seed["best_step"]:
+            point[1] += 500.0
+    seed["best_return"] += 500.0
+    seed["final_return"] = seed["evaluations"][-1][1]
 
 
 def _zip_slip(src: Path, dst: Path) -> Path:
@@ -138,7 +146,7 @@ TAMPERED = {
     ),
     "a pickle inside": (
         lambda src, dst: rewrite(src, dst, extra={"model.pkl": pickle.dumps({"a": 1})}),
-        "files: unexpected file(s) ['model.pkl']",
+        "files: unexpected file 'model.pkl'",
     ),
     "zip-slip path": (_zip_slip, "paths: unsafe path '../evil.txt'"),
     "wrong tensor shape": (
@@ -189,9 +197,9 @@ def test_tampered_archives_are_rejected_by_their_check(archive, tmp_path, case):
 
 
 def test_oversized_files_are_rejected(archive, monkeypatch):
-    monkeypatch.setattr(verify_module, "MAX_FILE", 100)
+    monkeypatch.setattr(archive_module, "MAX_MEMBER", 100)
     with pytest.raises(ValueError, match=r"size: \S+ is \d+ bytes; the limit is 100"):
-        verify(archive)
+        verify(archive, episodes=2)
 
 
 def test_submit_refuses_what_cannot_be_submitted(tmp_path):
@@ -234,7 +242,7 @@ def test_submit_add_to_extends_a_submission_with_new_seeds(archive, tmp_path):
             assert new.read(name) == old.read(name)
     result = runner.invoke(app, ["leaderboard", "verify", "--episodes", "2", str(board)])
     assert result.exit_code == 0, result.output
-    assert "re-evaluated" in result.output and "s2" in result.output
+    assert "board return over 2 episodes" in result.output and "s2" in result.output
 
 
 def _shift_robustness(sub):
@@ -278,7 +286,8 @@ def board(archive, tmp_path_factory):
 def test_build_lists_verified_entries_per_env_and_the_rejected(board, archive):
     text = (board / "LEADERBOARD.md").read_text()
     assert "## bipedbench/Walker2d-mujoco-v2" in text
-    assert "| TD3 + r^d + r̂^g (t) | 2 |" in text
+    assert "| TD3 + r^d + r̂^g (t) | this env | 2 |" in text
+    assert "## bipedbench/Walker2d-mujoco-v1" in text and "| TD3 + r^d + r̂^g (t) | v2 | 2 |" in text
     assert f"| {claimed_robustness(archive):.3f} (1/2 seeds, custom, claimed) |" in text
     assert "inflated.zip: re-evaluation: seed 0 claims" in text
     assert "paper: ATD3_RNN" not in text, "the paper's row belongs to the PyBullet Walker2d only"
@@ -337,11 +346,12 @@ def test_the_robustness_column_names_the_suite_and_never_averages_across_suites(
     assert suite_of({"grid": SUITES["standard-v1"]}) == "standard-v1"
     assert suite_of({"grid": {"mass_scale": [1.2]}}) == "custom"
     assert suite_of({"suite": "standard"}) == "standard-v2", "an old claim without its grid"
-    entry = Entry(file="x.zip", env_id="e", env_kwargs={}, agent="td3", reward="rd",
-                  description="", steps=1, claimed=np.array([1.0, 1.0]),
-                  verified=np.array([1.0, 1.0]), walks=[None, None], robustness=[0.5, 0.7],
-                  robustness_rerun=False, robustness_suites=["standard-v2", "standard-v2"],
-                  wall_time=None, date="")  # fmt: skip
+    entry = Entry(file="x.zip", env_id="e", trained_on="e", env_kwargs={}, agent="td3",
+                  reward="rd", description="", steps=1, claimed=np.array([1.0, 1.0]),
+                  verified=np.array([1.0, 1.0]), walks=[0.0, 0.0], lengths=[1.0, 1.0],
+                  robustness=[0.5, 0.7], robustness_rerun=False,
+                  robustness_suites=["standard-v2", "standard-v2"], wall_time=None,
+                  hardware="x", date="")  # fmt: skip
     assert _robustness(entry) == "0.600 (2/2 seeds, standard-v2, claimed)"
     entry.robustness_suites = ["standard-v1", "standard-v2"]
     assert _robustness(entry) == "— (seeds on different suites: standard-v1, standard-v2)"

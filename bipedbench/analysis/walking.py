@@ -6,18 +6,32 @@ its right foot made at least :attr:`WalkCriteria.min_right_heel_strikes` heel st
 (debounced 0→1 changes of ``info["foot_contacts"][0]``, the gait reward's own rule,
 :func:`bipedbench.rewards.gait.heel_strikes`).
 
-Why these thresholds (Walker2d, 1000 steps of 16.5 ms = 16.5 s): 5 m is an average of
-0.3 m/s over a full episode, a slow walk (trained walkers reach 1–2 m/s), and out of reach
-of the two optima that look good on return alone — standing still for the alive bonus
-(return ≈ 1000, no displacement) and lunging forward to fall (≈ 100 steps, 1–3 m). Ten
-right heel strikes are ten gait cycles: a robot that slides or hops on one planted foot
-while pushing with the other moves but does not step. Both must hold; the thresholds are
-parameters, recorded with every result, not tuned per run.
+The anchor, Walker2d (legs of 1.01 m, episodes of 1000 steps of 16.5 ms = 16.5 s): 5 m is an
+average of 0.3 m/s over a full episode, a slow walk (trained walkers reach 1–2 m/s), and out
+of reach of the two optima that look good on return alone — standing still for the alive
+bonus (return ≈ 1000, no displacement) and lunging forward to fall (≈ 100 steps, 1–3 m).
+Ten right heel strikes are ten gait cycles: a robot that slides or hops on one planted foot
+while pushing with the other moves but does not step. Both must hold.
+
+Every other robot gets the anchor's thresholds scaled by dynamic similarity
+(:func:`criteria_for`), from its leg length L and episode duration T: walks of the same
+Froude number move at a speed ∝ √(g L) and step at a cadence ∝ √(g / L), so
+
+- ``min_displacement`` = 5 m · √(L / 1.01 m) · T / 16.5 s,
+- ``min_right_heel_strikes`` = ⌈10 · √(1.01 m / L) · T / 16.5 s⌉.
+
+Atlas (L = 0.870 m, 1000 steps of 4 ms = 4 s): 1.12 m and 3 right heel strikes — a walk of
+0.28 m/s with a gait cycle under 1.3 s (the paper's Atlas gait cycle is 0.64 s). Standing
+(no displacement, no strike) and falling (the episode ends within ≈ 1 s, the pelvis moving
+< 0.6 m) both fail it. The thresholds are recorded with every result (a run's
+``config.json``, ``walk_criteria``) and are never tuned per run.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +48,39 @@ class WalkCriteria:
     """Debounced right heel strikes in the episode."""
     debounce: int = GaitRewardParams().debounce
     """Contact debounce, steps (the gait reward's)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+#: The anchor robot's figures (module docstring): Walker2d's legs and episode duration.
+ANCHOR_LEG_LENGTH = 1.01
+ANCHOR_EPISODE_SECONDS = 16.5
+
+
+def criteria_for(leg_length: float, episode_seconds: float) -> WalkCriteria:
+    """The anchor's thresholds scaled to a robot of legs ``leg_length`` (m) whose episodes
+    last ``episode_seconds`` (module docstring); Walker2d's own give exactly 5 m and 10."""
+    if not (leg_length > 0 and episode_seconds > 0):
+        raise ValueError(f"leg length and episode duration must be > 0, got {leg_length}, "
+                         f"{episode_seconds}")  # fmt: skip
+    time = episode_seconds / ANCHOR_EPISODE_SECONDS
+    ratio = leg_length / ANCHOR_LEG_LENGTH
+    anchor = WalkCriteria()
+    displacement = round(anchor.min_displacement * math.sqrt(ratio) * time, 2)
+    strikes = math.ceil(round(anchor.min_right_heel_strikes * time / math.sqrt(ratio), 6))
+    return WalkCriteria(min_displacement=displacement, min_right_heel_strikes=max(strikes, 1))
+
+
+def criteria_for_env(env: Any) -> WalkCriteria:
+    """The criteria of a bipedbench env's robot (any wrapper around it); the anchor's for an
+    env that is not a bipedbench robot env."""
+    inner = getattr(env, "unwrapped", env)
+    task, dt = getattr(inner, "task", None), getattr(inner, "dt", None)
+    config = getattr(task, "config", None)
+    if config is None or not isinstance(dt, float) or not hasattr(config, "leg_length"):
+        return WalkCriteria()
+    return criteria_for(config.leg_length, config.max_episode_steps * dt)
 
 
 @dataclass(frozen=True)

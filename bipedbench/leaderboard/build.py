@@ -1,16 +1,25 @@
 """``bipedbench leaderboard build --submissions DIR --out site/``: the board from submissions.
 
-Every ``*.zip`` in the directory is verified first (:func:`bipedbench.leaderboard.verify.verify`:
-only verified entries are listed). One table per env id — an env id names its backend, so a
-table never mixes simulators — with a row per method: seeds, the highest test return per seed
-(mean ± SD, the paper's statistic, as claimed and as re-evaluated), its IQM with a 95 %
-stratified-bootstrap CI and the median (rliable), the optimality gap (rliable's: mean shortfall
-of the per-seed re-evaluated returns below the table's reference, normalised by it), the
-fraction of seeds whose best evaluation walks, steps, wall time and date. The paper's reported
-numbers appear as a labelled reference row on the paper's env (never as a verified entry), and
-the probability that each method beats TD3 (rliable) is given where a TD3 entry exists.
-Outputs: ``LEADERBOARD.md``, ``index.html`` (one self-contained page) and
-``interval_estimates.png``.
+Every ``*.zip`` in the directory is verified (:func:`bipedbench.leaderboard.verify.verify`);
+an archive that fails in any way — a rejected check, or anything else that goes wrong while
+reading it — is listed under "Rejected" with its one-line reason, and the rest of the board
+is built. An archive identical to one already read, or holding weights that another entry
+already has, is listed once.
+
+One table per evaluation env (the env id and the kwargs that define a table): an env id
+names its backend, so a table never mixes simulators. A submission appears in every table
+env it is valid for (``verify.table_envs``: Walker2d v1 and v2), marked with the env it
+trained on. Columns, **measured** by the verifier on the board's episodes (the same reset
+seeds for every entry): each seed's mean return over the episodes, aggregated over seeds as
+the IQM with its 95 % stratified-bootstrap CI (rliable; the ranking), mean ± SD, the optimality
+gap (normalised by the table's best seed), the probability of beating the table's TD3 entry,
+the fraction of episodes that walk and the mean episode length. **Claimed** (italic, never
+re-measured): the paper's statistic — each seed's highest 10-episode test return during
+training, checked only to be reachable by its policy —, steps, wall time, hardware, and the
+robustness score unless the board was built with ``--robustness``. The paper's reported
+numbers appear as a labelled reference row on its env (never as an entry). Markdown cells
+are escaped. Outputs: ``LEADERBOARD.md``, ``index.html`` (one self-contained page),
+``interval_estimates.png`` and ``performance_profiles.png``.
 """
 
 from __future__ import annotations
@@ -25,28 +34,32 @@ from pathlib import Path
 import numpy as np
 
 from bipedbench import paper
-from bipedbench.leaderboard.verify import verify
+from bipedbench.leaderboard.archive import MAX_ARCHIVE, SubmissionError, sha256
+from bipedbench.leaderboard.verify import BOARD_EPISODES, BOARD_SEED, Verified, verify
 from bipedbench.robustness import suite_of
 
 
 @dataclass
 class Entry:
-    """A verified submission, as the board shows it."""
+    """A verified submission on one table env, as the board shows it."""
 
     file: str
-    env_id: str
+    env_id: str  # the table env it was measured on
+    trained_on: str
     env_kwargs: dict
     agent: str
     reward: str
     description: str
-    steps: int
-    claimed: np.ndarray  # highest test return per seed, as submitted
-    verified: np.ndarray  # per seed, re-evaluated
-    walks: list[float | None]
-    robustness: list[float]  # scores of the seeds that claim one: re-run, or as claimed
+    steps: int  # claimed
+    claimed: np.ndarray  # highest test return per seed during training, claimed
+    verified: np.ndarray  # per seed, the board return (mean over the board's episodes)
+    walks: list[float]  # per seed, the fraction of board episodes that walk (measured)
+    lengths: list[float]  # per seed, the mean board episode length (measured)
+    robustness: list[float]  # scores of the seeds with a valid claim: re-run, or as claimed
     robustness_rerun: bool
     robustness_suites: list[str]  # per claiming seed, the suite its grid is (robustness.py)
-    wall_time: float | None
+    wall_time: float | None  # claimed
+    hardware: str  # claimed
     date: str
 
     @property
@@ -61,46 +74,82 @@ class Entry:
         return f"{self.env_id}" + (f" ({kwargs})" if kwargs else "")
 
 
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split())
+    if not isinstance(exc, SubmissionError):
+        text = f"verifier: {type(exc).__name__}: {text}"
+    return text[:300] + ("…" if len(text) > 300 else "")
+
+
 def load_entries(
-    directory: Path, episodes: int = 10, robustness: bool = False
+    directory: Path,
+    episodes: int = BOARD_EPISODES,
+    robustness: bool = False,
+    time_budget: float | None = None,
 ) -> tuple[list[Entry], list[str]]:
-    """Verified entries of every submission in ``directory``, and one line per rejection;
-    with ``robustness`` the claimed robustness grids are re-run too."""
-    entries, rejected = [], []
+    """Entries of every submission in ``directory`` (one per table env it is measured on)
+    and one line per rejected archive; with ``robustness`` the claimed grids are re-run."""
+    entries: list[Entry] = []
+    rejected: list[str] = []
+    archives: dict[str, str] = {}  # sha256 of an archive → its file
+    weights: dict[str, str] = {}  # sha256 of a seed's weights → its archive
+    options = {} if time_budget is None else {"time_budget": time_budget}
     for path in sorted(Path(directory).glob("*.zip")):
         try:
-            result = verify(path, episodes, robustness=robustness)
-        except ValueError as exc:
-            rejected.append(f"{path.name}: {exc}")
+            if path.stat().st_size > MAX_ARCHIVE:
+                raise SubmissionError(f"size: archive exceeds {MAX_ARCHIVE} bytes")
+            digest = sha256(path.read_bytes())
+            if digest in archives:
+                rejected.append(f"{path.name}: identical to {archives[digest]} (listed once)")
+                continue
+            result = verify(path, episodes, robustness=robustness, **options)
+            again = [weights[h] for h in result.submission["files"].values() if h in weights]
+            if again:
+                raise SubmissionError(f"seeds: holds weights already on the board in {again[0]}")
+        except Exception as exc:  # any failure of any archive rejects that archive only
+            rejected.append(f"{path.name}: {_one_line(exc)}")
             continue
-        sub = result.submission
-        seeds = sub["seeds"]
-        entries.append(
+        archives[digest] = path.name
+        weights.update({h: path.name for h in result.submission["files"].values()})
+        entries += _entries(path, result, robustness)
+    return entries, rejected
+
+
+def _entries(path: Path, result: Verified, robustness: bool) -> list[Entry]:
+    sub = result.submission
+    seeds = sub["seeds"]
+    claims = result.robustness if robustness else {
+        k: float(v["score"]) for k, v in result.robustness_claims.items()}  # fmt: skip
+    walls = [s["wall_time"] for s in seeds if s["wall_time"]]
+    hw = sub["hardware"]
+    hardware = ", ".join(str(hw[k]) for k in ("machine", "device") if hw.get(k)) or "—"
+    if hw.get("threads"):
+        hardware += f", {hw['threads']} thread(s)"
+    out = []
+    for table_id, scores in result.scores.items():
+        out.append(
             Entry(
                 file=path.name,
-                env_id=sub["env"]["id"],
-                env_kwargs=sub["env"]["kwargs"],
+                env_id=table_id,
+                trained_on=result.trained_on,
+                env_kwargs=result.kwargs,
                 agent=sub["agent"]["name"],
                 reward=sub["reward"],
                 description=sub["method"].get("description", ""),
                 steps=sub["steps"],
                 claimed=np.array([s["best_return"] for s in seeds]),
-                verified=np.array([result.reevaluated[s["seed"]] for s in seeds]),
-                walks=[s["walks"] for s in seeds],
-                robustness=[
-                    result.robustness[s["seed"]] if robustness else s["robustness"]["score"]
-                    for s in seeds
-                    if s.get("robustness")
-                ],
+                verified=np.array([scores[s["seed"]].mean_return for s in seeds]),
+                walks=[scores[s["seed"]].walks for s in seeds],
+                lengths=[scores[s["seed"]].mean_length for s in seeds],
+                robustness=[claims[s["seed"]] for s in seeds if s["seed"] in claims],
                 robustness_rerun=robustness,
-                robustness_suites=[suite_of(s["robustness"]) for s in seeds if s.get("robustness")],
-                wall_time=float(np.mean([s["wall_time"] for s in seeds if s["wall_time"]]))
-                if any(s["wall_time"] for s in seeds)
-                else None,
+                robustness_suites=[suite_of(s["robustness"]) for s in seeds if s["seed"] in claims],
+                wall_time=float(np.mean(walls)) if walls else None,
+                hardware=hardware,
                 date=time.strftime("%Y-%m-%d", time.gmtime(path.stat().st_mtime)),
             )
         )
-    return entries, rejected
+    return out
 
 
 def _rliable(scores: dict[str, np.ndarray], reference: float):
@@ -134,51 +183,65 @@ def _probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
     return float(metrics.probability_of_improvement(x.reshape(-1, 1), y.reshape(-1, 1)))
 
 
-def build(directory: Path, out: Path, episodes: int = 10, robustness: bool = False) -> Path:
-    """Writes LEADERBOARD.md, index.html and interval_estimates.png into ``out``; with
-    ``robustness`` the claimed robustness grids are re-run (slow) and the column says so."""
-    entries, rejected = load_entries(directory, episodes, robustness)
+HEADER = ["method", "trained on", "seeds", "board return: IQM [95 % CI]", "mean ± SD",
+          "optimality gap", "P(> TD3)", "walking episodes", "episode length",
+          "highest test return (claimed)", "robustness", "steps (claimed)",
+          "wall time (claimed)", "hardware (claimed)", "date"]  # fmt: skip
+#: Columns the verifier does not measure: italic in Markdown, styled apart in HTML.
+CLAIMED = {"highest test return (claimed)", "steps (claimed)", "wall time (claimed)",
+           "hardware (claimed)"}  # fmt: skip
+
+
+def build(
+    directory: Path,
+    out: Path,
+    episodes: int = BOARD_EPISODES,
+    robustness: bool = False,
+    time_budget: float | None = None,
+) -> Path:
+    """Writes LEADERBOARD.md, index.html and the figures into ``out``; with ``robustness``
+    the claimed robustness grids are re-run (slow) and the column says so."""
+    entries, rejected = load_entries(directory, episodes, robustness, time_budget)
     out.mkdir(parents=True, exist_ok=True)
     tables: dict[str, list[Entry]] = {}
     for e in entries:
         tables.setdefault(e.table, []).append(e)
-    md = ["# bipedbench leaderboard", "", _METHOD_NOTE, ""]
-    html_parts = [f"<h1>bipedbench leaderboard</h1><p>{html.escape(_METHOD_NOTE)}</p>"]
+    note = _method_note(episodes)
+    md = ["# bipedbench leaderboard", "", _md(note), ""]
+    html_parts = [f"<h1>bipedbench leaderboard</h1><p>{html.escape(note)}</p>"]
     figure_rows: list[tuple[str, str, float, float, float]] = []
     for table, rows in sorted(tables.items()):
-        rows.sort(key=lambda e: -float(np.mean(e.verified)))
         reference = max(float(np.max(e.verified)) for e in rows) or 1.0
-        point, ci = _rliable({e.file: e.verified for e in rows}, reference)
-        td3 = next((e for e in rows if e.agent == "td3"), None)
-        header = ["method", "seeds", "highest test return (claimed)", "re-evaluated",
-                  "IQM [95 % CI]", "median", "optimality gap", "P(> TD3)", "walking seeds",
-                  "robustness", "steps", "wall time", "date"]  # fmt: skip
+        point, ci = _rliable({_key(e): e.verified for e in rows}, reference)
+        rows.sort(key=lambda e: -point[_key(e)][0])
+        td3 = next((e for e in rows if e.agent == "td3" and e.trained_on == e.env_id), None)
         body = []
         for e in rows:
-            p, c = point[e.file] * reference, ci[e.file] * reference
-            walks = [w for w in e.walks if w is not None]
+            p, c = point[_key(e)] * reference, ci[_key(e)] * reference
             better = (
                 "—"
                 if td3 is None or td3 is e
                 else f"{_probability_of_improvement(e.verified, td3.verified):.2f}"
             )
+            walks = [w for w in e.walks if not math.isnan(w)]
             wall = "—" if e.wall_time is None else f"{e.wall_time / 60:.0f} min"
+            trained = "this env" if e.trained_on == e.env_id else e.trained_on.split("-")[-1]
             body.append([
-                e.label, str(len(e.claimed)), _mean_sd(e.claimed), _mean_sd(e.verified),
-                f"{p[0]:.1f} [{c[0, 0]:.1f}, {c[1, 0]:.1f}]", f"{p[1]:.1f}",
-                f"{point[e.file][2]:.3f}", better,
-                f"{sum(w >= 0.5 for w in walks)}/{len(walks)}" if walks else "—",
-                _robustness(e), f"{e.steps:,}", wall, e.date,
+                e.label, trained, str(len(e.verified)),
+                f"{p[0]:.1f} [{c[0, 0]:.1f}, {c[1, 0]:.1f}]", _mean_sd(e.verified),
+                f"{point[_key(e)][2]:.3f}", better,
+                f"{np.mean(walks):.0%}" if walks else "—", f"{np.mean(e.lengths):.0f}",
+                _mean_sd(e.claimed), _robustness(e), f"{e.steps:,}", wall, e.hardware, e.date,
             ])  # fmt: skip
             figure_rows.append((table, e.label, p[0], c[0, 0], c[1, 0]))
-        ref_row = _paper_row(table, len(header))
-        md += [f"## {table}", "", _md_table(header, body + ([ref_row] if ref_row else [])), ""]
-        html_parts.append(f"<h2>{html.escape(table)}</h2>" + _html_table(header, body, ref_row))
+        ref_row = _paper_row(table)
+        md += [f"## {_md(table)}", "", _md_table(HEADER, body, ref_row), ""]
+        html_parts.append(f"<h2>{html.escape(table)}</h2>" + _html_table(HEADER, body, ref_row))
     if not tables:
         md += ["No verified submission yet.", ""]
         html_parts.append("<p>No verified submission yet.</p>")
     if rejected:
-        md += ["## Rejected", "", *(f"- {line}" for line in rejected), ""]
+        md += ["## Rejected", "", *(f"- {_md(line)}" for line in rejected), ""]
         html_parts.append("<h2>Rejected</h2><ul>" + "".join(
             f"<li>{html.escape(r)}</li>" for r in rejected) + "</ul>")  # fmt: skip
     if figure_rows:
@@ -197,22 +260,37 @@ def build(directory: Path, out: Path, episodes: int = 10, robustness: bool = Fal
     return out / "LEADERBOARD.md"
 
 
-_METHOD_NOTE = (
-    "Verified entries only: each seed's policy was re-run by the verifier. Highest test return: "
-    "the best evaluation of each seed (10 deterministic episodes of Σ r^d). IQM, median and "
-    "optimality gap with 95 % stratified-bootstrap CIs (rliable) over the re-evaluated seeds, "
-    "normalised by the table's best seed. One table per env id: scores from different "
-    "simulators are never compared. Robustness: the mean `bipedbench robustness` score "
-    "(retained return over a perturbation grid on both simulators, in [0, 1]) of the seeds "
-    "that report one, with the suite their grid is (scores on different suites are not "
-    "comparable, and a grid of no named suite is 'custom'): 'claimed' as submitted, 're-run' "
-    "when the board was built with --robustness, which re-measures every claimed grid and "
-    "rejects a claim off by > 0.02."
-)
+def _key(e: Entry) -> str:
+    return f"{e.file} @ {e.env_id}"
+
+
+def _method_note(episodes: int) -> str:
+    return (
+        "Verified entries only. Measured by the verifier: each seed's best policy on "
+        f"{episodes} deterministic episodes of Σ r^d, episode i reset with seed "
+        f"{BOARD_SEED} + i for every entry (the board return); tables rank by its IQM over "
+        "seeds with a 95 % stratified-bootstrap CI (rliable); the optimality gap is "
+        "normalised by the table's best seed; walking episodes and episode length are "
+        "measured on the same episodes (the robot's walking verdict). Claimed, never "
+        "re-measured (italic): the paper's statistic (the highest 10-episode test return "
+        "seen during training, a best-of-many maximum that is biased upward; checked only to "
+        "be reachable by the policy), steps, wall time and hardware. One table per "
+        "evaluation env: scores from different simulators are never compared; a submission "
+        "appears in every env version it is valid for, with the version it trained on. "
+        "Robustness: the mean `bipedbench robustness` score (retained return over a "
+        "perturbation grid on both simulators, in [0, 1]) of the seeds whose claim records "
+        "its grid, with the suite the grid is (scores on different suites are not "
+        "comparable): 'claimed' as submitted, 're-run' when the board was built with "
+        "--robustness, which re-measures every claimed grid and rejects a claim off by "
+        "> 0.02."
+    )
+
+
 _CSS = (
-    "body{font-family:sans-serif;margin:2em;max-width:80em}table{border-collapse:collapse;"
+    "body{font-family:sans-serif;margin:2em;max-width:90em}table{border-collapse:collapse;"
     "margin:1em 0}td,th{border:1px solid #bbb;padding:.3em .6em;text-align:right}"
     "td:first-child,th:first-child{text-align:left}tr.reference{color:#666;font-style:italic}"
+    "td.claimed,th.claimed{color:#666;font-style:italic;background:#f6f6f6}"
 )
 
 
@@ -231,28 +309,44 @@ def _mean_sd(x: np.ndarray) -> str:
     return f"{x.mean():.1f} ± {x.std():.1f}" if len(x) > 1 else f"{x.mean():.1f}"
 
 
-def _paper_row(table: str, width: int) -> list[str] | None:
+def _paper_row(table: str) -> list[str] | None:
     """The paper's figures as a labelled reference row, on Roboschool's Walker2d (PyBullet)."""
     # The paper's env: Roboschool's walker on PyBullet with the paper's joint ranges (no kwargs).
     if not table.startswith("bipedbench/Walker2d-pybullet-") or "(" in table:
         return None
     ref = paper.REWARD_TABLE["walker2d"]["atd3_rnn_gait"]
-    row = ["paper: ATD3_RNN + r^d + r̂^g (reported, not verified)", "5",
-           f"{ref[0]:.2f} ± {ref[1]:.2f}"]  # fmt: skip
-    return row + ["—"] * (width - len(row))
+    row = ["—"] * len(HEADER)
+    row[0], row[2] = "paper: ATD3_RNN + r^d + r̂^g (reported in the paper, not verified)", "5"
+    row[HEADER.index("highest test return (claimed)")] = f"{ref[0]:.2f} ± {ref[1]:.2f}"
+    return row
 
 
-def _md_table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
+def _md(text: str) -> str:
+    """A Markdown-safe table cell or line: HTML escaped, ``|`` escaped, one line."""
+    return html.escape(" ".join(str(text).split()), quote=False).replace("|", "\\|")
+
+
+def _md_table(header: list[str], rows: list[list[str]], reference: list[str] | None) -> str:
+    def cells(row: list[str]) -> list[str]:
+        return [f"*{_md(c)}*" if h in CLAIMED and c != "—" else _md(c)
+                for h, c in zip(header, row, strict=True)]  # fmt: skip
+
+    lines = ["| " + " | ".join(_md(h) for h in header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cells(r)) + " |" for r in rows]
+    if reference:
+        lines.append("| " + " | ".join(_md(c) for c in reference) + " |")
     return "\n".join(lines)
 
 
 def _html_table(header: list[str], rows: list[list[str]], reference: list[str] | None) -> str:
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    def cls(h: str) -> str:
+        return " class='claimed'" if h in CLAIMED else ""
+
+    head = "".join(f"<th{cls(h)}>{html.escape(h)}</th>" for h in header)
     body = "".join(
-        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows
-    )
+        "<tr>" + "".join(f"<td{cls(h)}>{html.escape(c)}</td>" for h, c in
+                         zip(header, r, strict=True)) + "</tr>" for r in rows
+    )  # fmt: skip
     if reference:
         body += "<tr class='reference'>" + "".join(
             f"<td>{html.escape(c)}</td>" for c in reference) + "</tr>"  # fmt: skip
@@ -274,7 +368,7 @@ def _interval_figure(rows: list[tuple[str, str, float, float, float]], path: Pat
         ax.plot([lo, hi], [i, i], lw=6, alpha=0.4, color="tab:blue")
         ax.plot([p], [i], "o", color="tab:blue")
     ax.set_yticks(range(len(rows)), labels, fontsize=8)
-    ax.set_xlabel("IQM of the highest test return (95 % CI)")
+    ax.set_xlabel("IQM of the board return over seeds (95 % CI)")
     ax.grid(axis="x", alpha=0.3)
     if not all(math.isfinite(p) for _, _, p, _, _ in rows):
         ax.set_title("(some entries have no finite IQM)")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import hashlib
 import json
 import platform
 import zipfile
@@ -13,14 +12,15 @@ from typing import Any
 import torch
 from safetensors.torch import save as save_safetensors
 
+from bipedbench.leaderboard.archive import (
+    SCHEMA_VERSION,
+    SubmissionError,
+    read_archive,
+    sha256,
+    weights_name,
+)
 from bipedbench.training.checkpoint import load_tensors, read_json
 from bipedbench.training.runs import read_run_config
-
-SCHEMA_VERSION = 1
-
-
-class SubmissionError(ValueError):
-    """A run set cannot be submitted, or an archive fails verification (one line, the check)."""
 
 
 def actor_tensors(agent_state: dict[str, Any]) -> dict[str, torch.Tensor]:
@@ -29,10 +29,6 @@ def actor_tensors(agent_state: dict[str, Any]) -> dict[str, torch.Tensor]:
     if not isinstance(actor, dict) or not actor:
         raise SubmissionError("the saved policy has no actor to submit")
     return {k: v.detach().contiguous().clone() for k, v in actor.items()}
-
-
-def sha256(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
 
 
 def _seed_entry(run_dir: Path) -> tuple[dict[str, Any], bytes, dict[str, Any]]:
@@ -52,7 +48,7 @@ def _seed_entry(run_dir: Path) -> tuple[dict[str, Any], bytes, dict[str, Any]]:
     summary = read_json(summary_path)
     entry = {
         "seed": config.train.seed,
-        "weights": f"seed{config.train.seed}.safetensors",
+        "weights": weights_name(config.train.seed),
         "evaluations": curve,
         "best_return": float(best_row["mean_return"]),
         "best_step": int(best_row["step"]),
@@ -159,8 +155,6 @@ def _extended(
 ) -> tuple[dict[str, Any], dict[str, bytes]]:
     """The submission in ``archive`` and its weights, after checking that ``entries`` (seed
     entries of the method ``key``) may join it."""
-    from bipedbench.leaderboard.verify import read_archive
-
     submission, blobs = read_archive(archive)
     env, agent = submission["env"], submission["agent"]
     theirs = _method_key(env["id"], env["kwargs"], agent["name"], agent["config"],

@@ -1,213 +1,327 @@
 """``bipedbench leaderboard verify submission.zip``: check a submission without trusting it.
 
-Nothing in the archive is unpickled or imported: ``submission.json`` is read as JSON and the
-weights as safetensors (a format of raw tensors only). Checks, in order, each failing with
-one line that names it: archive size, member count, sizes and paths (no absolute paths, no
-``..``, no symlinks, nothing but ``submission.json`` and the declared weights); the JSON
-Schema (``schema.json``); sha256 of every file; the env id against its declared robot,
-backend and version (a released version); the agent in the installed registry (never from
-the archive) and its config; every tensor's name, shape and dtype against the actor that
-agent builds, and finiteness; then each seed's policy is re-evaluated on the declared env —
-10 deterministic episodes on the suite's evaluation seeds for that seed, as in training — and
-the claim is rejected when the re-evaluated mean return differs from the claimed best by more
-than :data:`TOLERANCE` · |claim| + :data:`TOLERANCE_ABS`. On request (``--robustness``), each
-seed's claimed robustness score is re-measured on the grid, simulators, episodes and seed it
-declares, and rejected when off by more than :data:`ROBUSTNESS_TOLERANCE`.
+The archive is read by :mod:`bipedbench.leaderboard.archive` (bounded reads, the file rules,
+strict JSON, the schema, unique seeds with distinct weights, hashes). Then the verifier, not
+the submitter, decides how the policy is measured:
+
+- **The env is the table's.** The evaluation env is the declared env id built with only the
+  kwargs that define a table (:data:`TABLE_KWARGS`); any other kwarg is rejected, so nothing
+  else a submitter writes reaches ``gym.make``. A submission is measured on every table env
+  it is valid for (:func:`table_envs`: Walker2d v1 and v2 share the model figures, the
+  observation and the action), and the board marks the one it trained on.
+- **The episodes are the board's.** Episode i of every measurement is reset with seed
+  :data:`BOARD_SEED` + i, the same for every entry and every seed; the seed number in the
+  JSON is a label and chooses nothing.
+- **The network is checked before it is built.** The declared agent config must stay within
+  :data:`MAX_CONFIG_INT`; the agent is first built on PyTorch's ``meta`` device (no memory),
+  its state counted against :data:`MAX_AGENT_NUMEL`, its window against :data:`MAX_WINDOW`,
+  and its actor's names, shapes and dtypes compared with the safetensors header; only then
+  is it built for real, and the tensors loaded and checked finite.
+- **What the board shows as measured is measured here**: each seed's mean return over
+  ``episodes`` (default :data:`BOARD_EPISODES`) deterministic episodes of Σ r^d, its walking
+  fraction (the robot's verdict, :mod:`bipedbench.analysis.walking`) and mean episode length,
+  under a time budget per seed and table (:data:`TIME_BUDGET`).
+- **Claims are labelled claims.** The paper's statistic — the highest 10-episode test return
+  seen during training — cannot be re-measured; a claim of it above what the policy reaches
+  in any board episode (:data:`TOLERANCE` · |x| + :data:`TOLERANCE_ABS`) is rejected, and the
+  board shows it as claimed, with the steps, wall time and hardware.
+- **Robustness claims carry their grid.** A claim without a valid grid, simulators, episodes
+  and seed is shown as absent; with ``robustness=True`` each claim is re-run and rejected when
+  off by more than :data:`ROBUSTNESS_TOLERANCE`.
+
+Every rejection is a :class:`SubmissionError` of one line naming the check.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import stat
-import zipfile
+import time
 from dataclasses import dataclass, field
-from importlib import resources
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 from typing import Any
 
-from bipedbench.leaderboard.submit import SubmissionError, sha256
+import numpy as np
 
-MAX_ARCHIVE = 64 * 2**20
-MAX_FILE = 32 * 2**20
-MAX_JSON = 2**20
-MAX_MEMBERS = 65
+from bipedbench.leaderboard.archive import (  # noqa: F401  (SubmissionError: this module's API)
+    SubmissionError,
+    fail,
+    read_archive,
+    tensor_header,
+)
+
+#: Episode i of every board measurement is reset with seed BOARD_SEED + i.
+BOARD_SEED = 1_000_000
+BOARD_EPISODES = 100
+#: Env kwargs that define a table of their own (name → accepted values). ``paper`` is the
+#: default joint ranges, the same table as no kwarg.
+TABLE_KWARGS: dict[str, tuple[str, ...]] = {"joint_ranges": ("paper", "roboschool")}
+_DEFAULT_KWARGS = {"joint_ranges": "paper"}
+#: Versions measured side by side: the same model figures, observation and action.
+TABLE_FAMILIES: dict[str, tuple[tuple[str, ...], ...]] = {"walker2d": (("v1", "v2"),)}
+#: Caps on a declared agent, checked before any network is built.
+MAX_CONFIG_INT = 4096
+MAX_AGENT_NUMEL = 2**24
+MAX_WINDOW = 64
+#: Seconds one seed's measurement on one table may take (an honest ATD3_RNN seed: ≈ 1 min
+#: for 100 Walker2d episodes on one CPU core).
+TIME_BUDGET = 900.0
 TOLERANCE = 0.05
 TOLERANCE_ABS = 10.0
-EPISODES = 10
-
-
 ROBUSTNESS_TOLERANCE = 0.02
 MAX_ROBUSTNESS_EPISODES = 100
 
 
 @dataclass
+class SeedScore:
+    """One seed's policy measured on one table env, on the board's episodes."""
+
+    returns: np.ndarray
+    lengths: np.ndarray
+    walks: float  # fraction of the episodes that walk (NaN where the env cannot tell)
+
+    @property
+    def mean_return(self) -> float:
+        return float(self.returns.mean())
+
+    @property
+    def mean_length(self) -> float:
+        return float(self.lengths.mean())
+
+
+@dataclass
 class Verified:
-    """A verified submission: its JSON, each seed's re-evaluated mean return and, when the
-    grids were re-run, each claiming seed's re-run robustness score."""
+    """A verified submission: its JSON, the env it trained on, each seed measured on each
+    table env, the robustness claims that carry their grid and, when re-run, their scores."""
 
     submission: dict[str, Any]
-    reevaluated: dict[int, float]
+    trained_on: str
+    kwargs: dict[str, Any]
+    scores: dict[str, dict[int, SeedScore]]
+    robustness_claims: dict[int, dict[str, Any]] = field(default_factory=dict)
     robustness: dict[int, float] = field(default_factory=dict)
 
-
-def _fail(check: str, message: str) -> SubmissionError:
-    return SubmissionError(f"{check}: {message}")
-
-
-def schema() -> dict[str, Any]:
-    return json.loads((resources.files("bipedbench.leaderboard") / "schema.json").read_text())
+    @property
+    def reevaluated(self) -> dict[int, float]:
+        """Each seed's board return on the env it trained on."""
+        return {k: v.mean_return for k, v in self.scores[self.trained_on].items()}
 
 
-def read_archive(path: Path) -> tuple[dict[str, Any], dict[str, bytes]]:
-    """The submission JSON and the weight files' bytes, after the archive checks."""
-    path = Path(path)
-    if not path.is_file():
-        raise _fail("archive", f"{path} does not exist")
-    if path.stat().st_size > MAX_ARCHIVE:
-        raise _fail("size", f"archive is {path.stat().st_size} bytes; the limit is {MAX_ARCHIVE}")
-    try:
-        zf = zipfile.ZipFile(path)
-    except zipfile.BadZipFile as exc:
-        raise _fail("archive", f"not a zip file ({exc})") from None
-    with zf:
-        infos = zf.infolist()
-        if len(infos) > MAX_MEMBERS:
-            raise _fail("size", f"{len(infos)} files; the limit is {MAX_MEMBERS}")
-        for info in infos:
-            name = info.filename
-            parts = PurePosixPath(name).parts
-            if name.startswith(("/", "\\")) or "\\" in name or ".." in parts or ":" in name:
-                raise _fail("paths", f"unsafe path {name!r} (absolute, '..' or backslash)")
-            if stat.S_ISLNK(info.external_attr >> 16):
-                raise _fail("paths", f"{name!r} is a symbolic link")
-            if info.file_size > MAX_FILE:
-                raise _fail("size", f"{name} is {info.file_size} bytes; the limit is {MAX_FILE}")
-        names = [i.filename for i in infos]
-        if "submission.json" not in names:
-            raise _fail("schema", "no submission.json in the archive")
-        if zf.getinfo("submission.json").file_size > MAX_JSON:
-            raise _fail("size", f"submission.json exceeds {MAX_JSON} bytes")
-        try:
-            submission = json.loads(zf.read("submission.json"))
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise _fail("schema", f"submission.json is not JSON ({exc})") from None
-        _check_schema(submission)
-        declared = set(submission["files"])
-        extra = sorted(set(names) - declared - {"submission.json"})
-        if extra:
-            raise _fail(
-                "files", f"unexpected file(s) {extra}: only submission.json and the weights"
-            )
-        missing = sorted(declared - set(names))
-        if missing:
-            raise _fail("files", f"declared but missing: {missing}")
-        blobs = {name: zf.read(name) for name in sorted(declared)}
-    for name, data in blobs.items():
-        if sha256(data) != submission["files"][name]:
-            raise _fail("hashes", f"sha256 of {name} does not match submission.json")
-    for seed in submission["seeds"]:
-        if seed["weights"] not in blobs:
-            raise _fail("files", f"seed {seed['seed']}'s weights {seed['weights']} are not listed")
-    return submission, blobs
+def table_kwargs(kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The submission's env kwargs as a table's (defaults dropped); rejects any other."""
+    out = {}
+    for key, value in kwargs.items():
+        if key not in TABLE_KWARGS:
+            raise fail("env", f"env kwarg {key!r} is not part of any table; tables take only "
+                       f"{sorted(TABLE_KWARGS)}")  # fmt: skip
+        if value not in TABLE_KWARGS[key]:
+            raise fail("env", f"{key}={value!r} is not a table; one of {TABLE_KWARGS[key]}")
+        if _DEFAULT_KWARGS.get(key) != value:
+            out[key] = value
+    return out
 
 
-def _check_schema(submission: Any) -> None:
-    import jsonschema
+def table_envs(robot: str, backend: str, version: str) -> list[tuple[str, str]]:
+    """(env id, version) of every table a submission trained on ``version`` is measured on:
+    its own first, then the versions of its family (:data:`TABLE_FAMILIES`)."""
+    from bipedbench.envs import env_id
 
-    validator = jsonschema.Draft202012Validator(schema())
-    errors = sorted(validator.iter_errors(submission), key=lambda e: list(e.absolute_path))
-    if errors:
-        e = errors[0]
-        where = "/".join(str(p) for p in e.absolute_path) or "(top level)"
-        raise _fail("schema", f"{where}: {e.message}")
+    versions = [version]
+    for family in TABLE_FAMILIES.get(robot, ()):
+        if version in family:
+            versions += [v for v in family if v != version]
+    return [(env_id(robot, backend, v), v) for v in versions]
 
 
 def verify(
-    path: Path, episodes: int = EPISODES, device: str = "cpu", robustness: bool = False
+    path: Path,
+    episodes: int = BOARD_EPISODES,
+    device: str = "cpu",
+    robustness: bool = False,
+    time_budget: float = TIME_BUDGET,
 ) -> Verified:
     """Every check of the module docstring; raises :class:`SubmissionError` at the first
-    that fails. With ``robustness``, each seed's claimed robustness score is re-measured on
-    its declared grid, backends, episodes and seed (:func:`_rerun_robustness`)."""
+    that fails."""
     import gymnasium as gym
-    import numpy as np
     import torch
-    from safetensors import SafetensorError
-    from safetensors.torch import load as load_safetensors
 
-    from bipedbench.agents import get_agent
     from bipedbench.envs import env_id
-    from bipedbench.training.config import from_dict
-    from bipedbench.training.evaluation import evaluate
 
     submission, blobs = read_archive(path)
     env = submission["env"]
     try:
         expected_id = env_id(env["robot"], env["backend"], env["version"])
     except ValueError as exc:
-        raise _fail("env", str(exc)) from None
+        raise fail("env", str(exc)) from None
     if expected_id != env["id"]:
-        raise _fail(
+        raise fail(
             "env", f"id {env['id']} is not {env['robot']} on {env['backend']} at {env['version']}"
         )
+    kwargs = table_kwargs(env["kwargs"])
+    agent_cls, config = _agent_config(submission["agent"])
+    seeds = submission["seeds"]
+    scores: dict[str, dict[int, SeedScore]] = {}
+    for table_id, _version in table_envs(env["robot"], env["backend"], env["version"]):
+        try:
+            made = gym.make(table_id, **kwargs)
+        except (ValueError, TypeError) as exc:
+            if table_id == env["id"]:
+                raise fail("env", f"cannot make {table_id} with {kwargs}: {exc}") from None
+            continue  # a sibling version that does not take this table's kwargs
+        try:
+            obs_dim, act_dim = made.observation_space.shape[0], made.action_space.shape[0]
+            scores[table_id] = {}
+            for seed in seeds:
+                agent = _policy(agent_cls, config, obs_dim, act_dim, blobs[seed["weights"]],
+                                seed["weights"], torch.device(device))  # fmt: skip
+                scores[table_id][seed["seed"]] = _measure(
+                    agent, made, episodes, time_budget, f"seed {seed['seed']} on {table_id}"
+                )
+        finally:
+            made.close()
+    trained = scores[env["id"]]
+    for seed in seeds:
+        _check_claim(seed, trained[seed["seed"]])
+    claims = {s["seed"]: s["robustness"] for s in seeds if _valid_claim(s.get("robustness"))}
+    result = Verified(submission, env["id"], kwargs, scores, claims)
+    if robustness:
+        made = gym.make(env["id"], **kwargs)
+        try:
+            obs_dim, act_dim = made.observation_space.shape[0], made.action_space.shape[0]
+        finally:
+            made.close()
+        for seed in seeds:
+            if seed.get("robustness"):
+                agent = _policy(agent_cls, config, obs_dim, act_dim, blobs[seed["weights"]],
+                                seed["weights"], torch.device(device))  # fmt: skip
+                result.robustness[seed["seed"]] = _rerun_robustness(agent, env, kwargs, seed)
+    return result
+
+
+def _agent_config(agent: dict[str, Any]) -> tuple[type, Any]:
+    """The registered agent class and its config, within :data:`MAX_CONFIG_INT`."""
+    from bipedbench.agents import get_agent
+    from bipedbench.training.config import from_dict
+
+    for key, value in agent["config"].items():
+        values = value if isinstance(value, list) else [value]
+        for v in values:
+            if isinstance(v, int | float) and not isinstance(v, bool) and abs(v) > MAX_CONFIG_INT:
+                raise fail("agent", f"config {key} = {v} exceeds the verifier's cap of "
+                           f"{MAX_CONFIG_INT}")  # fmt: skip
     try:
-        agent_cls = get_agent(submission["agent"]["name"])
-        config = from_dict(agent_cls.config_class, submission["agent"]["config"], "agent.config")
+        agent_cls = get_agent(agent["name"])
+        return agent_cls, from_dict(agent_cls.config_class, agent["config"], "agent.config")
     except ValueError as exc:
-        raise _fail("agent", str(exc)) from None
-    try:
-        made = gym.make(env["id"], **env["kwargs"])
-    except (ValueError, TypeError) as exc:
-        raise _fail("env", f"cannot make {env['id']} with {env['kwargs']}: {exc}") from None
-    reevaluated: dict[int, float] = {}
-    rerun: dict[int, float] = {}
-    try:
-        obs_dim, act_dim = made.observation_space.shape[0], made.action_space.shape[0]
-        for seed in submission["seeds"]:
-            agent = agent_cls(obs_dim, act_dim, config, torch.device(device))
-            reference = agent.actor.state_dict()
-            try:
-                tensors = load_safetensors(blobs[seed["weights"]])
-            except (SafetensorError, ValueError) as exc:
-                raise _fail(
-                    "tensors", f"{seed['weights']} is not valid safetensors ({exc})"
-                ) from None
-            if set(tensors) != set(reference):
-                agent_name = submission["agent"]["name"]
-                raise _fail(
-                    "tensors",
-                    f"{seed['weights']}: names {sorted(tensors)} are not the {agent_name} "
-                    f"actor's {sorted(reference)}",
-                )
-            for name, ref in reference.items():
-                t = tensors[name]
-                if t.shape != ref.shape or t.dtype != ref.dtype:
-                    raise _fail(
-                        "tensors",
-                        f"{seed['weights']}: {name} is {tuple(t.shape)} {t.dtype}, the actor "
-                        f"needs {tuple(ref.shape)} {ref.dtype}",
-                    )
-                if not torch.isfinite(t).all():
-                    raise _fail("tensors", f"{seed['weights']}: {name} holds NaN or inf")
-            agent.actor.load_state_dict(tensors)
-            result = evaluate(agent, made, episodes, int(seed["seed"]))
-            claimed = float(seed["best_return"])
-            allowed = TOLERANCE * abs(claimed) + TOLERANCE_ABS
-            if not math.isfinite(result.mean_return) or abs(result.mean_return - claimed) > allowed:
-                raise _fail(
-                    "re-evaluation",
-                    f"seed {seed['seed']} claims {claimed:.2f}, its policy scores "
-                    f"{result.mean_return:.2f} (allowed ± {allowed:.2f})",
-                )
-            reevaluated[int(seed["seed"])] = float(np.float64(result.mean_return))
-            if robustness and seed.get("robustness"):
-                rerun[int(seed["seed"])] = _rerun_robustness(agent, env, seed)
-    finally:
-        made.close()
-    return Verified(submission, reevaluated, rerun)
+        raise fail("agent", str(exc)) from None
 
 
-def _rerun_robustness(agent: Any, env: dict[str, Any], seed: dict[str, Any]) -> float:
+_DTYPES = {"F64": "float64", "F32": "float32", "F16": "float16", "BF16": "bfloat16"}
+
+
+def _numel(state: Any) -> int:
+    import torch
+
+    if isinstance(state, torch.Tensor):
+        return state.numel()
+    if isinstance(state, dict):
+        return sum(_numel(v) for v in state.values())
+    if isinstance(state, list | tuple):
+        return sum(_numel(v) for v in state)
+    return 0
+
+
+def _policy(
+    agent_cls: type, config: Any, obs_dim: int, act_dim: int, blob: bytes, name: str, device: Any
+) -> Any:
+    """The agent with the archive's actor loaded, after the checks of the module docstring
+    (the declared network is sized on the ``meta`` device first)."""
+    import torch
+    from safetensors import SafetensorError
+    from safetensors.torch import load as load_safetensors
+
+    try:
+        sized = agent_cls(obs_dim, act_dim, config, torch.device("meta"))
+        numel = _numel(sized.state_dict())
+        window = int(sized.window)
+        reference = {k: (str(v.dtype).removeprefix("torch."), tuple(v.shape))
+                     for k, v in sized.actor.state_dict().items()}  # fmt: skip
+    except (ValueError, TypeError, RuntimeError, AttributeError) as exc:
+        raise fail("agent", f"the declared agent cannot be built ({exc})") from None
+    if numel > MAX_AGENT_NUMEL:
+        raise fail("agent", f"the declared agent has {numel} parameters; the cap is "
+                   f"{MAX_AGENT_NUMEL}")  # fmt: skip
+    if not 1 <= window <= MAX_WINDOW:
+        raise fail("agent", f"the declared window {window} is outside 1…{MAX_WINDOW}")
+    header = tensor_header(blob, name)
+    declared = {k: (_DTYPES.get(d, d), s) for k, (d, s) in header.items()}
+    if set(declared) != set(reference):
+        raise fail("tensors", f"{name}: names {sorted(declared)[:8]} are not the actor's "
+                   f"{sorted(reference)[:8]}")  # fmt: skip
+    for key, (dtype, shape) in reference.items():
+        if declared[key] != (dtype, shape):
+            d, s = declared[key]
+            raise fail("tensors", f"{name}: {key} is {s} {d}, the actor needs {shape} {dtype}")
+    try:
+        tensors = load_safetensors(blob)
+    except (SafetensorError, ValueError) as exc:
+        raise fail("tensors", f"{name} is not valid safetensors ({exc})") from None
+    for key, t in tensors.items():
+        if not torch.isfinite(t).all():
+            raise fail("tensors", f"{name}: {key} holds NaN or inf")
+    agent = agent_cls(obs_dim, act_dim, config, device)
+    agent.actor.load_state_dict(tensors)
+    return agent
+
+
+def _measure(agent: Any, env: Any, episodes: int, budget: float, what: str) -> SeedScore:
+    from bipedbench.training.evaluation import EvaluationTimeout, evaluate
+
+    seeds = [BOARD_SEED + i for i in range(episodes)]
+    try:
+        result = evaluate(agent, env, episodes, 0, reset_seeds=seeds,
+                          deadline=time.monotonic() + budget)  # fmt: skip
+    except EvaluationTimeout:
+        raise fail("time budget", f"{what}: {episodes} episodes ran past {budget:.0f} s") from None
+    if not np.all(np.isfinite(result.returns)):
+        raise fail("re-evaluation", f"{what}: the policy's returns are not finite")
+    return SeedScore(result.returns, result.lengths, result.walks_fraction)
+
+
+def _check_claim(seed: dict[str, Any], score: SeedScore) -> None:
+    """The claimed highest test return cannot exceed what the policy reaches in any board
+    episode (a 10-episode mean of the same policy does not either, up to the tolerance)."""
+    claimed, reached = float(seed["best_return"]), float(score.returns.max())
+    allowed = reached + TOLERANCE * abs(reached) + TOLERANCE_ABS
+    if claimed > allowed:
+        raise fail(
+            "re-evaluation",
+            f"seed {seed['seed']} claims {claimed:.2f}, its policy's best board episode "
+            f"scores {reached:.2f} (allowed up to {allowed:.2f})",
+        )
+
+
+def _valid_claim(claim: Any) -> bool:
+    """Whether a robustness claim says how it was measured (a grid of known perturbations
+    at valid levels, known simulators, episodes, seed): otherwise it is shown as absent."""
+    from bipedbench.backends import BACKENDS
+    from bipedbench.robustness import check_grid
+
+    if not claim or any(k not in claim for k in ("grid", "backends", "seed", "episodes")):
+        return False
+    if not 1 <= claim["episodes"] <= MAX_ROBUSTNESS_EPISODES:
+        return False
+    if any(b not in BACKENDS for b in claim["backends"]):
+        return False
+    try:
+        check_grid(claim["grid"], "robustness grid")
+    except ValueError:
+        return False
+    return True
+
+
+def _rerun_robustness(
+    agent: Any, env: dict[str, Any], kwargs: dict[str, Any], seed: dict[str, Any]
+) -> float:
     """The seed's robustness grid re-run with its policy; rejects a claim whose score is off
     by more than :data:`ROBUSTNESS_TOLERANCE`, or that does not say how it was measured."""
     from bipedbench.backends import BACKENDS
@@ -217,26 +331,28 @@ def _rerun_robustness(agent: Any, env: dict[str, Any], seed: dict[str, Any]) -> 
     claim = seed["robustness"]
     missing = [k for k in ("grid", "backends", "seed", "episodes") if k not in claim]
     if missing:
-        raise _fail(
+        raise fail(
             "robustness", f"seed {seed['seed']}'s claim does not record its {', '.join(missing)}"
         )
     if not 1 <= claim["episodes"] <= MAX_ROBUSTNESS_EPISODES:
-        raise _fail("robustness", f"episodes must be 1…{MAX_ROBUSTNESS_EPISODES}")
+        raise fail("robustness", f"episodes must be 1…{MAX_ROBUSTNESS_EPISODES}")
     unknown = [b for b in claim["backends"] if b not in BACKENDS]
     if unknown:
-        raise _fail("robustness", f"unknown backend(s) {unknown}")
+        raise fail("robustness", f"unknown backend(s) {unknown}")
     try:
         grid = check_grid(claim["grid"], "robustness grid")
     except ValueError as exc:
-        raise _fail("robustness", str(exc)) from None
+        raise fail("robustness", str(exc)) from None
     config = EnvConfig(backend=env["backend"], robot=env["robot"], version=env["version"],
-                       env_kwargs=dict(env["kwargs"]))  # fmt: skip
+                       env_kwargs=dict(kwargs))  # fmt: skip
     _, score = suite_cells(agent, config, grid, claim["backends"], claim["episodes"], claim["seed"])
     claimed = float(claim["score"])
     if not abs(score - claimed) <= ROBUSTNESS_TOLERANCE:
-        raise _fail(
+        raise fail(
             "robustness",
             f"seed {seed['seed']} claims a robustness score of {claimed:.3f}, its grid re-run "
             f"scores {score:.3f} (allowed ± {ROBUSTNESS_TOLERANCE})",
         )
+    if not math.isfinite(score):
+        raise fail("robustness", f"seed {seed['seed']}'s grid re-run is not finite")
     return score

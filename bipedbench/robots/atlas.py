@@ -764,4 +764,6 @@ ATLAS_TASK = WalkTaskConfig(
     reset_noise=0.02,
     reset_joint_pos=RESET_POSE,
     max_episode_steps=1000,
+    # hip → knee 0.374, knee → ankle 0.422, ankle → sole 0.0741 m (the frames above)
+    leg_length=0.870,
 )

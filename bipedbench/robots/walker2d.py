@@ -134,6 +134,8 @@ WALKER2D = RobotDescription(
 WALKER2D_TASK = WalkTaskConfig(
     reward=DefaultRewardParams(alive_height=0.8, alive_max_pitch=1.0, joints_at_limit_cost=-0.1),
     reset_noise=0.1,
+    # hip at z = 1.05, foot capsule (radius 0.06) at z = 0.1: the sole 1.01 m below the hip
+    leg_length=1.01,
 )
 
 
@@ -267,6 +269,7 @@ def walker2d_v1(joint_ranges: str = "paper") -> RobotModel:
         progress_sites=ROBOSCHOOL_PARTS,
         contacts_observed_late=True,
         joint_signs=tuple(signs[k] for _side in ("right", "left") for k in _KINDS),
+        leg_length=WALKER2D_TASK.leg_length,
     )
     return RobotModel(description, task, sim_settings="roboschool")
 

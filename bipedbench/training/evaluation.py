@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 
 from bipedbench.agents.common import Agent
-from bipedbench.analysis.walking import WalkVerdict, walk_verdict
+from bipedbench.analysis.walking import WalkVerdict, criteria_for_env, walk_verdict
 from bipedbench.training.environment import ActionScaler, ObsWindow, episode_seed
 
 EVAL_STREAM = 1
@@ -61,24 +63,42 @@ class EvalResult:
         return float(self.lengths.mean())
 
 
-def evaluate(agent: Agent, env: gym.Env, episodes: int, seed: int) -> EvalResult:
-    """Runs ``episodes`` noise-free episodes; episode i is reset with the same seed each call.
+class EvaluationTimeout(RuntimeError):
+    """An evaluation ran past its deadline (:func:`evaluate`'s ``deadline``)."""
+
+
+def evaluate(
+    agent: Agent,
+    env: gym.Env,
+    episodes: int,
+    seed: int,
+    reset_seeds: Sequence[int] | None = None,
+    deadline: float | None = None,
+) -> EvalResult:
+    """Runs ``episodes`` noise-free episodes; episode i is reset with the same seed each call
+    (the run's evaluation seeds for ``seed``, or ``reset_seeds[i]`` when given).
 
     Where ``info`` has ``x_position`` and ``foot_contacts`` (every bipedbench env), each
-    episode also gets its ``walks`` verdict.
+    episode also gets its ``walks`` verdict, on the env's robot's criteria
+    (:func:`bipedbench.analysis.walking.criteria_for_env`). With ``deadline`` (a
+    :func:`time.monotonic` time) it raises :class:`EvaluationTimeout` once that has passed.
     """
     scale = ActionScaler(env.action_space)
     window = ObsWindow(agent.window, env.observation_space.shape[0])
+    criteria = criteria_for_env(env)
     returns, lengths = np.zeros(episodes), np.zeros(episodes, np.int64)
     verdicts: list[WalkVerdict] = []
     for i in range(episodes):
-        obs, info = env.reset(seed=episode_seed(seed, EVAL_STREAM, i))
+        reset_seed = episode_seed(seed, EVAL_STREAM, i) if reset_seeds is None else reset_seeds[i]
+        obs, info = env.reset(seed=int(reset_seed))
         tracked = "x_position" in info and "foot_contacts" in info
         x_start = info.get("x_position", 0.0)
         right = [bool(info["foot_contacts"][0])] if tracked else []
         window.reset(obs)
         done = False
         while not done:
+            if deadline is not None and time.monotonic() > deadline:
+                raise EvaluationTimeout(f"evaluation ran past its time budget in episode {i}")
             obs, reward, terminated, truncated, info = env.step(scale(agent.act(window.value)))
             window.push(obs)
             returns[i] += float(reward)
@@ -87,7 +107,7 @@ def evaluate(agent: Agent, env: gym.Env, episodes: int, seed: int) -> EvalResult
             if tracked:
                 right.append(bool(info["foot_contacts"][0]))
         if tracked:
-            verdicts.append(walk_verdict(x_start, info["x_position"], np.array(right)))
+            verdicts.append(walk_verdict(x_start, info["x_position"], np.array(right), criteria))
     return EvalResult(returns, lengths, verdicts if len(verdicts) == episodes else None)
 
 

@@ -45,6 +45,7 @@ from bipedbench.analysis.q_error import (
     true_q_lockstep,
     unpack_states,
 )
+from bipedbench.analysis.walking import criteria_for_env
 from bipedbench.rewards.spec import parse_reward_spec
 from bipedbench.training.buffer import ReplayBuffer
 from bipedbench.training.checkpoint import (
@@ -302,6 +303,8 @@ class Trainer:
             # torch CPU threads asked for (a number, "auto" or null = torch's own); a fixed
             # number is what makes a run bit-reproducible
             "threads": self.threads,
+            # the thresholds of evaluations.csv's `walks` (this robot's, analysis/walking.py)
+            "walk_criteria": criteria_for_env(self.eval_env).to_dict(),
             **environment_info(),
             **extra,
         }
