@@ -102,6 +102,7 @@ def load_entries(
             if digest in archives:
                 rejected.append(f"{path.name}: identical to {archives[digest]} (listed once)")
                 continue
+            archives[digest] = path.name
             result = verify(path, episodes, robustness=robustness, **options)
             again = [weights[h] for h in result.submission["files"].values() if h in weights]
             if again:
@@ -109,7 +110,6 @@ def load_entries(
         except Exception as exc:  # any failure of any archive rejects that archive only
             rejected.append(f"{path.name}: {_one_line(exc)}")
             continue
-        archives[digest] = path.name
         weights.update({h: path.name for h in result.submission["files"].values()})
         entries += _entries(path, result, robustness)
     return entries, rejected
