@@ -14,7 +14,14 @@ Two kinds, both applied by core so that every backend gets them the same way:
   entry, before the ±5 clip), ``action_noise`` (Gaussian std added to the action before it is
   clipped) and ``action_latency`` (an action takes effect that many control steps later; the
   robot gets zero actions until then). The noise is drawn from the env's own generator, so a
-  seeded reset makes a perturbed episode reproducible.
+  seeded reset makes a perturbed episode reproducible. The reset observation gets no
+  observation noise: an episode starts from a known pose, and the noise starts with the
+  first step's observation (as the recorded robustness suites were measured).
+
+Every value is validated once, by :class:`Perturbation` itself, whether it comes from env
+kwargs, a TOML suite or a leaderboard claim: numbers only, finite, within range, whole
+steps for the latency and the push steps, a push needs its steps; a perturbation that
+cannot act on the model (``damping_scale`` on joints without damping) is an error.
 
 Gymnasium users pass them as an env kwarg: ``gym.make(id, perturbation={"mass_scale": 1.2})``
 (or a :class:`Perturbation`); ``bipedbench run --env-kwargs`` records them in config.json.
@@ -29,6 +36,27 @@ from typing import Any
 
 from bipedbench.robots.description import Body, Inertial, PDActuator, TorqueActuator
 from bipedbench.robots.model import RobotModel
+
+
+MAX_SCALE = 100.0
+MAX_NOISE = 10.0
+MAX_PUSH = 1000.0
+
+
+def _number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"perturbation {name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"perturbation {name} must be finite, got {value!r}")
+    return float(value)
+
+
+def _whole(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ValueError(f"perturbation {name} must be a whole number of steps, got {value!r}")
+    if isinstance(value, float) and not (math.isfinite(value) and value.is_integer()):
+        raise ValueError(f"perturbation {name} must be a whole number of steps, got {value!r}")
+    return int(value)
 
 
 @dataclass(frozen=True)
@@ -59,19 +87,40 @@ class Perturbation:
     """Control steps between an action and its effect (zero actions until then)."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "push_steps", tuple(int(s) for s in self.push_steps))
+        """The one validator of every perturbation, from env kwargs, a TOML suite or a
+        leaderboard claim: types, finite values, ranges, whole-step latency and push steps,
+        and no push without its steps (each error names the field)."""
+        for f in dataclasses.fields(self):
+            if f.name not in ("push_steps", "action_latency"):
+                object.__setattr__(self, f.name, _number(f.name, getattr(self, f.name)))
+        object.__setattr__(self, "action_latency", _whole("action_latency", self.action_latency))
+        steps = self.push_steps
+        if isinstance(steps, int | float | str | bool) or not hasattr(steps, "__iter__"):
+            raise ValueError(f"perturbation push_steps must be a list of control steps, got "
+                             f"{steps!r}")  # fmt: skip
+        object.__setattr__(self, "push_steps", tuple(_whole("push_steps", s) for s in steps))
         for name in ("mass_scale", "torso_mass_scale", "friction_scale", "motor_scale"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"perturbation {name} must be > 0, got {getattr(self, name)}")
-        for name in ("damping_scale", "obs_noise", "action_noise"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"perturbation {name} must be ≥ 0, got {getattr(self, name)}")
+            if not 0 < getattr(self, name) <= MAX_SCALE:
+                raise ValueError(f"perturbation {name} must be in (0, {MAX_SCALE}], got "
+                                 f"{getattr(self, name)}")  # fmt: skip
+        if not 0 <= self.damping_scale <= MAX_SCALE:
+            raise ValueError(f"perturbation damping_scale must be in [0, {MAX_SCALE}], got "
+                             f"{self.damping_scale}")  # fmt: skip
+        for name in ("obs_noise", "action_noise"):
+            if not 0 <= getattr(self, name) <= MAX_NOISE:
+                raise ValueError(f"perturbation {name} must be in [0, {MAX_NOISE}], got "
+                                 f"{getattr(self, name)}")  # fmt: skip
         if not 0 <= self.action_latency <= 10:
             raise ValueError(f"action_latency must be 0…10 steps, got {self.action_latency}")
         if not abs(self.slope_deg) < 45:
             raise ValueError(f"slope_deg must be within ±45°, got {self.slope_deg}")
+        if not abs(self.push_impulse) <= MAX_PUSH:
+            raise ValueError(f"push_impulse must be within ±{MAX_PUSH} N s, got "
+                             f"{self.push_impulse}")  # fmt: skip
         if any(s < 1 for s in self.push_steps):
             raise ValueError(f"push_steps are 1-based control steps, got {self.push_steps}")
+        if self.push_impulse and not self.push_steps:
+            raise ValueError("push_impulse needs push_steps (the control steps it acts at)")
 
     @classmethod
     def from_value(cls, value: Perturbation | dict[str, Any] | None) -> Perturbation:
@@ -118,6 +167,14 @@ class Perturbation:
             i = body.inertial
             inertial = Inertial(i.mass * k, i.com, tuple(v * k for v in i.inertia))
             return dataclasses.replace(body, inertial=inertial)
+
+        if self.damping_scale != 1.0 and not any(
+            b.joint is not None and b.joint.damping > 0 for b in d.bodies
+        ):
+            raise ValueError(
+                f"perturbation damping_scale does nothing on {d.name}: its joints have no "
+                "damping (Walker2d v1/v2, as Roboschool's)"
+            )
 
         def damped(body: Body) -> Body:
             if body.joint is None or self.damping_scale == 1.0:

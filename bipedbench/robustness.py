@@ -137,8 +137,7 @@ def perturbation(name: str, level: float) -> Perturbation:
     """The :class:`Perturbation` of one cell."""
     if name == "push":
         return Perturbation(push_impulse=float(level), push_steps=(PUSH_STEP,))
-    value = int(level) if name == "action_latency" else float(level)
-    return Perturbation(**{name: value})
+    return Perturbation(**{name: level})
 
 
 @dataclass

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 
 import gymnasium as gym
 import mujoco
@@ -55,7 +56,7 @@ def test_mass_scales_change_total_mass_by_exactly_that_factor(backend):
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
 def test_friction_motor_and_damping_scales_read_back(backend):
-    env = make(backend, friction_scale=0.5, motor_scale=0.7, damping_scale=3.0)
+    env = make(backend, friction_scale=0.5, motor_scale=0.7)
     assert env.robot.friction == pytest.approx(0.5 * 0.64)
     sim = env.backend
     if backend == "mujoco":
@@ -70,7 +71,9 @@ def test_friction_motor_and_damping_scales_read_back(backend):
     env.reset(seed=0)
     env.step(np.ones(6))
     np.testing.assert_allclose(env.state.joint_torque, 0.7 * np.array([40, 40, 12] * 2), rtol=1e-9)
-    # Walker2d v1 has no joint damping (Roboschool's): scaling 0 stays 0; v0 has 0.1.
+    # Walker2d v1 has no joint damping (Roboschool's): scaling it is an error; v0 has 0.1.
+    with pytest.raises(ValueError, match="damping_scale does nothing on walker2d"):
+        make(backend, damping_scale=3.0)
     v0 = gym.make(f"bipedbench/Walker2d-{backend}-v0", perturbation={"damping_scale": 3.0})
     assert v0.unwrapped.robot.joint("right_knee").damping == pytest.approx(0.3)
     if backend == "mujoco":
@@ -166,12 +169,12 @@ def test_a_strong_push_gains_momentum_error_from_the_time_step_not_from_the_push
 def test_bad_perturbations_are_clear_errors():
     with pytest.raises(ValueError, match="unknown perturbation field"):
         gym.make(WALKER["mujoco"], perturbation={"gravity": 2})
-    with pytest.raises(ValueError, match="mass_scale must be > 0"):
+    with pytest.raises(ValueError, match=re.escape("mass_scale must be in (0, 100.0]")):
         Perturbation(mass_scale=0.0)
     with pytest.raises(ValueError, match="action_latency must be 0…10"):
         Perturbation(action_latency=-1)
     with pytest.raises(ValueError, match="push_steps are 1-based"):
-        Perturbation(push_steps=(0,))
+        Perturbation(push_impulse=5.0, push_steps=(0,))
     assert Perturbation.from_value({"mass_scale": 1.2}).to_dict() == {"mass_scale": 1.2}
 
 
@@ -191,3 +194,54 @@ def test_friction_scale_changes_how_far_the_feet_slide(backend):
         travel.append(float(np.mean(xs[-1] - xs[5])))  # after landing, along the slope
     assert all(a > b for a, b in itertools.pairwise(travel)), travel
     assert travel[0] > 0.02 and travel[0] > 5 * max(travel[-1], 0.002), travel
+
+
+BAD_PERTURBATIONS = {
+    "push_impulse NaN": ({"push_impulse": float("nan"), "push_steps": [200]}, "must be finite"),
+    "push_impulse inf": ({"push_impulse": float("inf"), "push_steps": [200]}, "must be finite"),
+    "mass_scale inf": ({"mass_scale": float("inf")}, "mass_scale must be finite"),
+    "obs_noise inf": ({"obs_noise": float("inf")}, "obs_noise must be finite"),
+    "push without steps": ({"push_impulse": 30.0}, "push_impulse needs push_steps"),
+    "latency 1.5": ({"action_latency": 1.5}, "action_latency must be a whole number"),
+    "push_steps 200": ({"push_impulse": 5.0, "push_steps": 200}, "push_steps must be a list"),
+    "push_steps 2.5": ({"push_impulse": 5.0, "push_steps": [2.5]}, "push_steps must be a whole"),
+    "mass_scale '1.1'": ({"mass_scale": "1.1"}, "mass_scale must be a number, got '1.1'"),
+    "mass_scale True": ({"mass_scale": True}, "mass_scale must be a number"),
+    "mass_scale 1e6": ({"mass_scale": 1e6}, "mass_scale must be in (0, 100.0]"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_PERTURBATIONS)
+def test_the_validator_rejects_each_bad_value_in_one_line(case):
+    value, message = BAD_PERTURBATIONS[case]
+    with pytest.raises(ValueError, match=re.escape(message)):
+        gym.make("bipedbench/Walker2d-mujoco-v2", perturbation=value)
+
+
+@pytest.mark.parametrize(
+    ("toml", "message"),
+    [
+        ("push = [nan]", "push_impulse must be finite"),
+        ("mass_scale = [inf]", "mass_scale must be finite"),
+        ("action_latency = [1.5]", "action_latency must be a whole number"),
+        ("obs_noise = ['0.1']", "is not a number"),
+    ],
+)
+def test_toml_suites_go_through_the_same_validator(tmp_path, toml, message):
+    from bipedbench.robustness import load_suite
+
+    path = tmp_path / "suite.toml"
+    path.write_text(f"[perturbations]\n{toml}\n")
+    with pytest.raises(ValueError, match=re.escape(message)):
+        load_suite(str(path))
+
+
+def test_whole_float_latency_is_accepted_and_the_reset_observation_is_noise_free():
+    assert Perturbation(action_latency=2.0).action_latency == 2
+    clean = gym.make("bipedbench/Walker2d-mujoco-v2")
+    noisy = gym.make("bipedbench/Walker2d-mujoco-v2", perturbation={"obs_noise": 0.5})
+    obs, _ = clean.reset(seed=3)
+    noisy_obs, _ = noisy.reset(seed=3)
+    np.testing.assert_array_equal(obs, noisy_obs)  # documented: noise starts at the first step
+    a = np.zeros(6, np.float32)
+    assert not np.array_equal(clean.step(a)[0], noisy.step(a)[0])

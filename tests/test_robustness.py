@@ -105,7 +105,7 @@ def test_suites_and_cells_are_checked(tmp_path):
     with pytest.raises(ValueError, match="unknown perturbation 'wind'"):
         load_suite(bad)
     bad.write_text("[perturbations]\nmass_scale = [-1.0]\n")
-    with pytest.raises(ValueError, match="mass_scale must be > 0"):
+    with pytest.raises(ValueError, match=r"mass_scale must be in \(0, 100.0\]"):
         load_suite(bad)
 
 
