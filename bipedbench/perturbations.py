@@ -37,7 +37,6 @@ from typing import Any
 from bipedbench.robots.description import Body, Inertial, PDActuator, TorqueActuator
 from bipedbench.robots.model import RobotModel
 
-
 MAX_SCALE = 100.0
 MAX_NOISE = 10.0
 MAX_PUSH = 1000.0

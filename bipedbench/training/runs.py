@@ -19,6 +19,23 @@ from bipedbench.training.checkpoint import load_checkpoint, load_tensors, read_j
 from bipedbench.training.config import ConfigError, EnvConfig, RunConfig, from_dict
 
 
+#: The best policy's actor alone, as safetensors: what a committed run keeps (its full
+#: ``best_policy.pt`` — critics, optimisers — stays out of the repository), enough for
+#: ``eval``, ``analyze``, ``robustness`` and ``rollout``.
+ACTOR_FILE = "best_policy.safetensors"
+
+
+def load_actor(path: Path) -> dict[str, torch.Tensor]:
+    """An actor's tensors from a safetensors file (raw tensors: nothing is unpickled)."""
+    from safetensors import SafetensorError
+    from safetensors.torch import load_file
+
+    try:
+        return load_file(str(path))
+    except (SafetensorError, OSError, ValueError) as exc:
+        raise ConfigError(f"{path}: not a readable safetensors actor ({exc})") from None
+
+
 class RunDirError(ValueError):
     """The run directory cannot be used (exists already, or is not a run directory)."""
 
@@ -108,11 +125,14 @@ def resolve_device(name: str) -> torch.device:
 
 def load_policy(run_dir: Path, which: str | Path) -> tuple[dict[str, Any], int]:
     """Agent state of the ``best`` policy, the ``last`` checkpoint, or the checkpoint file
-    ``which`` (a path), and its step."""
+    ``which`` (a path), and its step. A run with only :data:`ACTOR_FILE` gives
+    ``{"actor": …}`` for ``best``."""
     if isinstance(which, Path):
         meta = read_json(which.with_suffix(".json"))
         return load_tensors(which)["agent"], int(meta["step"])
     if which == "best":
+        if not (run_dir / "best_policy.pt").is_file() and (run_dir / ACTOR_FILE).is_file():
+            return {"actor": load_actor(run_dir / ACTOR_FILE)}, policy_step(run_dir, "best")
         return load_tensors(run_dir / "best_policy.pt")["agent"], policy_step(run_dir, "best")
     if which == "last":
         tensors, meta = load_checkpoint(run_dir)
@@ -144,7 +164,10 @@ def restore_agent(
     agent = agent_cls(obs_dim, act_dim, agent_config, resolve_device(device))
     state, step = load_policy(run_dir, which)
     try:
-        agent.load_state_dict(state)
+        if set(state) == {"actor"}:  # a committed run's actor alone (ACTOR_FILE)
+            agent.actor.load_state_dict(state["actor"])
+        else:
+            agent.load_state_dict(state)
     except (KeyError, RuntimeError, ValueError) as exc:
         raise ConfigError(
             f"the saved policy does not fit {env.spec.id if env.spec else env} "

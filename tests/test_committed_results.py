@@ -1,0 +1,57 @@
+"""Published results re-run from a fresh clone, by the command RESULTS documents: each
+committed run keeps its best policy's actor (``best_policy.safetensors``, the leaderboard
+archive's verified bytes), and ``bipedbench eval`` scores it as recorded."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from bipedbench.cli import app
+from bipedbench.leaderboard.archive import read_archive, sha256
+
+ROOT = Path(__file__).resolve().parents[1]
+RUNS = ROOT / "benchmarks" / "runs"
+runner = CliRunner()
+
+# One committed run per method of the paper's table: `bipedbench eval RUN --env
+# bipedbench/Walker2d-pybullet-v2` (RESULTS, "On v2"), recorded in RUN/eval_on_v2.json.
+ON_V2 = ["paper-v1/td3_rd/s0", "paper-v1/td3_gait/s1", "paper-v1/atd3_gait/s2",
+         "paper-v1/atd3_rnn_gait/s0"]  # fmt: skip
+
+
+def _eval(run: Path, *args: str) -> dict:
+    result = runner.invoke(app, ["eval", str(run), *args, "--json", "--device", "cpu"])
+    assert result.exit_code == 0, result.output
+    return json.loads(result.output[result.output.index("{") :])
+
+
+@pytest.mark.parametrize("run", ON_V2)
+def test_a_committed_run_re_evaluates_on_v2_as_recorded(run):
+    recorded = json.loads((RUNS / run / "eval_on_v2.json").read_text())
+    got = _eval(RUNS / run, "--env", "bipedbench/Walker2d-pybullet-v2")
+    assert got["policy_step"] == recorded["policy_step"]
+    # identical on the CPU that recorded it; another CPU's float rounding may move a step
+    assert got["mean_return"] == pytest.approx(recorded["mean_return"], rel=0.02)
+
+
+def test_the_mujoco_run_re_evaluates_to_its_best_evaluation():
+    run = RUNS / "mujoco-v1/td3_rd/s0"
+    with (run / "evaluations.csv").open(newline="") as f:
+        best = max(float(r["mean_return"]) for r in csv.DictReader(f))
+    assert _eval(run)["mean_return"] == pytest.approx(best, rel=0.02)
+
+
+def test_every_committed_actor_is_its_archive_s():
+    archived = set()
+    for archive in (ROOT / "leaderboard" / "submissions").glob("*.zip"):
+        _, blobs = read_archive(archive)
+        archived |= {sha256(b) for b in blobs.values()}
+    actors = sorted(RUNS.rglob("best_policy.safetensors"))
+    assert len(actors) >= 15
+    for actor in actors:
+        assert sha256(actor.read_bytes()) in archived, actor
