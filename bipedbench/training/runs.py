@@ -18,7 +18,6 @@ from bipedbench.agents.common import Agent
 from bipedbench.training.checkpoint import load_checkpoint, load_tensors, read_json
 from bipedbench.training.config import ConfigError, EnvConfig, RunConfig, from_dict
 
-
 #: The best policy's actor alone, as safetensors: what a committed run keeps (its full
 #: ``best_policy.pt`` — critics, optimisers — stays out of the repository), enough for
 #: ``eval``, ``analyze``, ``robustness`` and ``rollout``.
