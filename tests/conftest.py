@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import ctypes.util
 import os
-from pathlib import Path
 
 # What importing bipedbench's MuJoCo backend does, done before any test can import mujoco
 # another way (gymnasium's own MuJoCo envs): mujoco picks its GL backend once, at import.
@@ -18,7 +17,6 @@ import torch
 import bipedbench
 from bipedbench.robots.registry import ROBOTS
 
-SHARED = Path(__file__).resolve().parents[2] / "shared"
 BACKEND_NAMES = ("mujoco", "pybullet")
 WALKER_VERSIONS = tuple(sorted(ROBOTS.get("walker2d").versions))
 #: Every released Walker2d id (each version on each backend): the env tests cover them all.

@@ -22,7 +22,6 @@ from bipedbench.analysis.gait_similarity import (
     resample,
 )
 from bipedbench.cli import app
-from tests.conftest import SHARED
 
 DT = 0.0165
 PERIOD = 40  # steps per synthetic gait
@@ -56,11 +55,15 @@ def test_dtw_and_frechet_by_hand():
     assert dtw_distance([0, 2, 0], [0, 0, 0]) == pytest.approx(2.0 / 6)
 
 
+# sha256 of the project's shared reference data (shared/data/human_gait_schwartz2008.csv)
+# when it was copied into the package: the test needs nothing outside the repository.
+REFERENCE_SHA256 = "4b49c2d93a632e7a511ec1abb0e642f5bc2898c2e7395fb48a54277e28b1cc97"
+
+
 def test_the_packaged_reference_is_the_shared_data_with_its_attribution():
-    assert (
-        reference_path().read_bytes()
-        == (SHARED / "data" / "human_gait_schwartz2008.csv").read_bytes()
-    )
+    import hashlib
+
+    assert hashlib.sha256(reference_path().read_bytes()).hexdigest() == REFERENCE_SHA256
     readme = (reference_path().parent / "README.md").read_text()
     assert "Schwartz" in readme and "CC-BY-SA" in readme
     human = load_human_gait()
