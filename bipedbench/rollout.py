@@ -71,9 +71,25 @@ def zero_policy(obs: np.ndarray) -> np.ndarray:
     return np.zeros(ACTION_DIM)
 
 
-def hold_policy(obs: np.ndarray) -> np.ndarray:
-    """Feeds the normalised joint angles back as the action: a PD robot holds its pose."""
-    return np.asarray(obs[8:20:2], dtype=np.float64)
+class HoldPolicy:
+    """Holds the pose the episode starts in: the first observation's normalised joint angles
+    (``obs[8:20:2]``), as a constant action for the whole episode. On a PD robot (Atlas)
+    those are constant position targets at the reset pose, which stand open-loop; on a
+    torque robot (Walker2d) they are merely a constant torque.
+
+    (Feeding back the *current* angles every step instead makes a PD robot a pure damper:
+    the target follows the sagging joint, and it sinks and falls.)"""
+
+    def __init__(self) -> None:
+        self._target: np.ndarray | None = None
+
+    def reset(self) -> None:
+        self._target = None
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        if self._target is None:
+            self._target = np.asarray(obs[8:20:2], dtype=np.float64).copy()
+        return self._target
 
 
 def make_policy(name: str, seed: int = 0) -> Policy:
@@ -81,7 +97,7 @@ def make_policy(name: str, seed: int = 0) -> Policy:
     builtin: dict[str, Callable[[], Policy]] = {
         "random": lambda: RandomPolicy(seed),
         "zero": lambda: zero_policy,
-        "hold": lambda: hold_policy,
+        "hold": HoldPolicy,
     }
     if name not in builtin:
         raise ValueError(f"unknown policy {name!r}; built-in: {', '.join(POLICY_NAMES)}")

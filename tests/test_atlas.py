@@ -306,3 +306,21 @@ def test_applied_torques_follow_the_pd_law_and_effort_limits(backend):
         assert saturated > 50 and inside > 50, (saturated, inside)
     finally:
         sim.close()
+
+
+@pytest.mark.parametrize("env_id", ["bipedbench/Atlas-mujoco-v0", "bipedbench/Atlas-pybullet-v0"])
+def test_the_built_in_hold_policy_holds_the_reset_pose(make_env, env_id):
+    """`bipedbench rollout --policy hold`: constant targets at the pose the episode starts
+    in, which stand (the current-angle feedback it once was sinks and falls at ≈ 1.5 s)."""
+    from bipedbench.rollout import make_policy
+
+    env = make_env(env_id)
+    policy = make_policy("hold")
+    policy.reset()
+    obs, _ = env.reset(seed=0)
+    first = obs[8:20:2].copy()
+    for t in range(500):
+        action = policy(obs)
+        np.testing.assert_array_equal(action, first)
+        obs, _, terminated, _, _ = env.step(action)
+        assert not terminated, f"fell at step {t}"

@@ -15,7 +15,6 @@ from bipedbench.analysis.walking import WalkCriteria, walk_verdict
 from bipedbench.cli import app
 from bipedbench.rewards.gait import GaitRewardShaper
 from bipedbench.rewards.spec import make_shaper, parse_reward_spec
-from bipedbench.rollout import hold_policy
 from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
 
 
@@ -102,6 +101,11 @@ def test_robot_runs_train_on_the_paper_reward_by_default_and_other_envs_on_rd(tm
 # --- --reward paper on a real env -----------------------------------------------------------
 
 
+def _feedback(obs: np.ndarray) -> np.ndarray:
+    """The current normalised angles as the targets: a PD damper, standing on both feet."""
+    return np.asarray(obs[8:20:2], dtype=np.float64)
+
+
 def test_paper_reward_training_on_atlas_uses_real_contacts_and_ends_on_double_support(tmp_path):
     """The hold action keeps the boom Atlas standing on both feet: the gait shaper, fed the
     env's real contacts and angles, ends each training episode by r^s after 101 steps of
@@ -116,7 +120,7 @@ def test_paper_reward_training_on_atlas_uses_real_contacts_and_ends_on_double_su
         reward="paper",
     )
     trainer = Trainer(config, threads=1)
-    trainer.agent.act = lambda window: hold_policy(window[-1])  # stand still, no learning
+    trainer.agent.act = lambda window: _feedback(window[-1])  # stand still, no learning
     trainer.agent.update = lambda batch: {}
     trainer.start(tmp_path / "run")
     trainer.run(progress=False)
@@ -138,7 +142,7 @@ def test_paper_reward_training_on_atlas_uses_real_contacts_and_ends_on_double_su
     obs, _ = env.reset(seed=episode_seed(0, EVAL_STREAM, 0))
     total, done, steps = 0.0, False, 0
     while not done:
-        obs, reward, term, trunc, _ = env.step(hold_policy(obs))
+        obs, reward, term, trunc, _ = env.step(_feedback(obs))
         total, steps, done = total + reward, steps + 1, term or trunc
     assert steps > 150, "evaluation is not cut by r^s"
     assert float(evaluation["mean_return"]) == pytest.approx(total, abs=1e-9)

@@ -1,0 +1,75 @@
+"""The walking verdict is per robot: thresholds from leg length and episode duration, and
+recorded episodes of both robots that walk, stand or fall are judged as they look."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import bipedbench  # noqa: F401
+from bipedbench.analysis.walking import WalkCriteria, criteria_for, criteria_for_env, walk_verdict
+from bipedbench.rollout import make_policy
+
+RUNS = Path(__file__).resolve().parents[1] / "benchmarks" / "runs"
+
+
+def test_thresholds_scale_from_the_anchor_by_leg_length_and_duration():
+    assert criteria_for(1.01, 16.5) == WalkCriteria(5.0, 10)
+    atlas = criteria_for(0.870, 4.0)
+    assert (atlas.min_displacement, atlas.min_right_heel_strikes) == (1.12, 3)
+    # twice the duration, twice the distance and the strikes; longer legs: further, slower
+    assert criteria_for(1.01, 33.0) == WalkCriteria(10.0, 20)
+    tall = criteria_for(4 * 1.01, 16.5)
+    assert (tall.min_displacement, tall.min_right_heel_strikes) == (10.0, 5)
+    with pytest.raises(ValueError, match="must be > 0"):
+        criteria_for(0.0, 4.0)
+
+
+def _episode(env_id: str, policy, seed: int = 0):
+    env = gym.make(env_id)
+    try:
+        if hasattr(policy, "reset"):
+            policy.reset()
+        obs, info = env.reset(seed=seed)
+        x0, right, steps, done = info["x_position"], [bool(info["foot_contacts"][0])], 0, False
+        while not done:
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            right.append(bool(info["foot_contacts"][0]))
+            steps, done = steps + 1, terminated or truncated
+        criteria = criteria_for_env(env)
+        return walk_verdict(x0, info["x_position"], np.array(right), criteria), steps, criteria
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize(
+    ("env_id", "policy", "walks", "lasts"),
+    [
+        ("bipedbench/Atlas-mujoco-v0", "hold", False, 1000),  # stands the whole episode
+        ("bipedbench/Atlas-pybullet-v0", "hold", False, 1000),
+        ("bipedbench/Atlas-mujoco-v0", "random", False, None),  # falls
+        ("bipedbench/Walker2d-pybullet-v2", "zero", False, None),  # falls
+    ],
+)
+def test_standing_and_falling_do_not_walk(env_id, policy, walks, lasts):
+    verdict, steps, criteria = _episode(env_id, make_policy(policy, seed=0))
+    assert verdict.walks is walks
+    if lasts:
+        assert steps == lasts and abs(verdict.displacement) < 0.2
+        assert verdict.right_heel_strikes < criteria.min_right_heel_strikes
+    else:
+        assert steps < 1000
+
+
+def test_a_trained_walker_walks():
+    from bipedbench.training.runs import restore_agent
+
+    env = gym.make("bipedbench/Walker2d-pybullet-v2")
+    agent, _ = restore_agent(RUNS / "paper-v1" / "td3_rd" / "s0", env)
+    env.close()
+    verdict, steps, criteria = _episode("bipedbench/Walker2d-pybullet-v2", None or _policy(agent))
+    assert criteria == WalkCriteria(5.0, 10)
+    assert verdict.walks and steps == 1000 and verdict.displacement > 15
