@@ -69,7 +69,8 @@ def test_a_trained_walker_walks():
 
     env = gym.make("bipedbench/Walker2d-pybullet-v2")
     agent, _ = restore_agent(RUNS / "paper-v1" / "td3_rd" / "s0", env)
+    policy = AgentPolicy(agent, env)  # the committed TD3 + r^d seed 0
     env.close()
-    verdict, steps, criteria = _episode("bipedbench/Walker2d-pybullet-v2", None or _policy(agent))
+    verdict, steps, criteria = _episode("bipedbench/Walker2d-pybullet-v2", policy)
     assert criteria == WalkCriteria(5.0, 10)
     assert verdict.walks and steps == 1000 and verdict.displacement > 15
