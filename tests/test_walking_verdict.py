@@ -65,6 +65,7 @@ def test_standing_and_falling_do_not_walk(env_id, policy, walks, lasts):
 
 
 def test_a_trained_walker_walks():
+    from bipedbench.training.evaluation import AgentPolicy
     from bipedbench.training.runs import restore_agent
 
     env = gym.make("bipedbench/Walker2d-pybullet-v2")
