@@ -660,14 +660,29 @@ def report(
         bool, typer.Option(help="Also analyze every run's best policy (gait similarity).")
     ] = False,
     episodes: Annotated[int, typer.Option(min=1, help="Episodes per run for --similarity.")] = 10,
+    board_episodes: Annotated[
+        int,
+        typer.Option(
+            min=0,
+            help="Also measure each run's best policy on the leaderboard's fixed episodes "
+            "(100: the board's protocol; cached in RUN/board_return.json) and add the board-"
+            "return table; 0: off.",
+        ),
+    ] = 0,
 ) -> None:
     """Reward table (the paper's statistic, IQM + 95 % CI, walking seeds), learning curves
-    and optionally gait similarity, as report.md + PNGs."""
+    and optionally gait similarity and the board return, as report.md + PNGs."""
     from bipedbench.report import write_report
+    from bipedbench.training.evaluation import board_return
 
     try:
         sims = _similarities(run_dirs, episodes) if similarity else None
-        path = write_report(run_dirs, out, sims)
+        board = (
+            {str(Path(r)): board_return(r, board_episodes) for r in run_dirs}
+            if board_episodes
+            else None
+        )
+        path = write_report(run_dirs, out, sims, board=board)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     typer.echo(f"wrote {path} and {out / 'learning_curves.png'}")

@@ -275,14 +275,52 @@ def reward_table_md(rows: list[MethodRow], robot: str | None = None) -> str:
     return "\n".join(lines)
 
 
+def board_table_md(groups: dict[tuple[str, str, str], list[RunRecord]],
+                   board: dict[str, dict]) -> str:  # fmt: skip
+    """Markdown: the board return (each seed's best policy on the board's fixed episodes,
+    ``bipedbench.training.evaluation.board_return``) per method, beside the paper's statistic."""
+    lines = [
+        "| env | method | seeds | board return, mean ± SD | IQM [95 % CI] | walking episodes "
+        "| highest test reward (paper's statistic) |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for (env_id, agent, reward), runs in groups.items():
+        measured = [board[str(r.path)] for r in runs if str(r.path) in board]
+        if not measured:
+            continue
+        values = np.array([m["mean_return"] for m in measured])
+        iqm, lo, hi = iqm_with_ci(values)
+        walks = [
+            m["walks"] for m in measured if m["walks"] is not None and m["walks"] == m["walks"]
+        ]
+        best = np.array([r.returns[r.best] for r in runs if str(r.path) in board])
+        spread = f" ± {values.std():.1f}" if len(values) > 1 else " (one seed)"
+        lines.append(
+            f"| {env_id} | {method_label(agent, reward)} | {len(values)} | {values.mean():.1f}"
+            f"{spread} | {iqm:.1f} [{lo:.1f}, {hi:.1f}] | "
+            f"{f'{np.mean(walks):.0%}' if walks else '—'} | {best.mean():.1f} |"
+        )
+    episodes = {m["episodes"] for m in board.values()}
+    note = (
+        f"Board return: each seed's best policy on the board's {'/'.join(map(str, episodes))} "
+        "deterministic episodes (reset seeds 1,000,000 + i, the same for every run, as the "
+        "leaderboard measures it); IQM with a 95 % stratified-bootstrap CI over seeds. Unlike "
+        "the highest test reward (the best of many 10-episode evaluations, biased upward), it "
+        "does not move with the last bit of an action."
+    )
+    return note + "\n\n" + "\n".join(lines)
+
+
 def write_report(
     run_dirs: list[str | Path],
     out: str | Path,
     similarity: dict[str, dict] | None = None,
     title: str = "bipedbench report",
+    board: dict[str, dict] | None = None,
 ) -> Path:
     """``report.md`` and ``learning_curves.png`` in ``out`` for ``run_dirs``; with
-    ``similarity`` (run dir → ``bipedbench analyze`` JSON) also the similarity table."""
+    ``similarity`` (run dir → ``bipedbench analyze`` JSON) also the similarity table, with
+    ``board`` (run dir → ``board_return`` JSON) the board-return table."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     runs = [read_run(p) for p in run_dirs]
@@ -306,6 +344,8 @@ def write_report(
         "",
         "Learning curves: EMA 0.8 of the test reward, mean ± SD over seeds.",
     ]
+    if board:
+        parts += ["", "## Board return (a robust statistic)", "", board_table_md(groups, board)]
     q_runs = [r for r in runs if (r.path / "q_error.csv").is_file()]
     if q_runs:
         plot_q_values(q_runs, out / "q_values.png")

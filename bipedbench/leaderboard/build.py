@@ -35,8 +35,9 @@ import numpy as np
 
 from bipedbench import paper
 from bipedbench.leaderboard.archive import MAX_ARCHIVE, SubmissionError, sha256
-from bipedbench.leaderboard.verify import BOARD_EPISODES, BOARD_SEED, Verified, verify
+from bipedbench.leaderboard.verify import Verified, verify
 from bipedbench.robustness import suite_of
+from bipedbench.training.evaluation import BOARD_EPISODES, BOARD_SEED
 
 
 @dataclass

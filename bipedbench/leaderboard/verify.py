@@ -10,15 +10,15 @@ the submitter, decides how the policy is measured:
   it is valid for (:func:`table_envs`: Walker2d v1 and v2 share the model figures, the
   observation and the action), and the board marks the one it trained on.
 - **The episodes are the board's.** Episode i of every measurement is reset with seed
-  :data:`BOARD_SEED` + i, the same for every entry and every seed; the seed number in the
-  JSON is a label and chooses nothing.
+  ``BOARD_SEED`` + i (:mod:`bipedbench.training.evaluation`), the same for every entry and
+  every seed; the seed number in the JSON is a label and chooses nothing.
 - **The network is checked before it is built.** The declared agent config must stay within
   :data:`MAX_CONFIG_INT`; the agent is first built on PyTorch's ``meta`` device (no memory),
   its state counted against :data:`MAX_AGENT_NUMEL`, its window against :data:`MAX_WINDOW`,
   and its actor's names, shapes and dtypes compared with the safetensors header; only then
   is it built for real, and the tensors loaded and checked finite.
 - **What the board shows as measured is measured here**: each seed's mean return over
-  ``episodes`` (default :data:`BOARD_EPISODES`) deterministic episodes of Σ r^d, its walking
+  ``episodes`` (default ``BOARD_EPISODES``, 100) deterministic episodes of Σ r^d, its walking
   fraction (the robot's verdict, :mod:`bipedbench.analysis.walking`) and mean episode length,
   under a time budget per seed and table (:data:`TIME_BUDGET`).
 - **Claims are labelled claims.** The paper's statistic — the highest 10-episode test return
@@ -48,10 +48,8 @@ from bipedbench.leaderboard.archive import (  # noqa: F401  (SubmissionError: th
     read_archive,
     tensor_header,
 )
+from bipedbench.training.evaluation import BOARD_EPISODES, board_seeds
 
-#: Episode i of every board measurement is reset with seed BOARD_SEED + i.
-BOARD_SEED = 1_000_000
-BOARD_EPISODES = 100
 #: Env kwargs that define a table of their own (name → accepted values). ``paper`` is the
 #: default joint ranges, the same table as no kwarg.
 TABLE_KWARGS: dict[str, tuple[str, ...]] = {"joint_ranges": ("paper", "roboschool")}
@@ -276,9 +274,8 @@ def _policy(
 def _measure(agent: Any, env: Any, episodes: int, budget: float, what: str) -> SeedScore:
     from bipedbench.training.evaluation import EvaluationTimeout, evaluate
 
-    seeds = [BOARD_SEED + i for i in range(episodes)]
     try:
-        result = evaluate(agent, env, episodes, 0, reset_seeds=seeds,
+        result = evaluate(agent, env, episodes, 0, reset_seeds=board_seeds(episodes),
                           deadline=time.monotonic() + budget)  # fmt: skip
     except EvaluationTimeout:
         raise fail("time budget", f"{what}: {episodes} episodes ran past {budget:.0f} s") from None

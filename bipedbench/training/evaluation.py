@@ -14,6 +14,16 @@ from bipedbench.analysis.walking import WalkVerdict, criteria_for_env, walk_verd
 from bipedbench.training.environment import ActionScaler, ObsWindow, episode_seed
 
 EVAL_STREAM = 1
+#: The board's protocol (the leaderboard's and ``bipedbench report --board-episodes``'s):
+#: episode i is reset with seed BOARD_SEED + i, the same for every policy, whatever seed
+#: it trained with.
+BOARD_SEED = 1_000_000
+BOARD_EPISODES = 100
+
+
+def board_seeds(episodes: int = BOARD_EPISODES) -> list[int]:
+    """Reset seeds of the board's ``episodes`` episodes."""
+    return [BOARD_SEED + i for i in range(episodes)]
 
 
 @dataclass
@@ -131,3 +141,39 @@ class AgentPolicy:
         window = self._window.reset(obs) if self._fresh else self._window.push(obs)
         self._fresh = False
         return self._scale(self.agent.act(window))
+
+
+BOARD_FILE = "board_return.json"
+
+
+def board_return(run_dir, episodes: int = BOARD_EPISODES) -> dict:
+    """A run's best policy on the board's episodes, on the env it trained on: mean return,
+    returns, walking fraction, mean length. Cached in ``RUN/board_return.json`` (reused only
+    for the same policy step, env and episodes)."""
+    import json
+    from pathlib import Path
+
+    from bipedbench.training.config import to_jsonable
+    from bipedbench.training.environment import make_env
+    from bipedbench.training.runs import policy_step, read_run_config, restore_agent
+
+    run_dir = Path(run_dir)
+    config = read_run_config(run_dir)
+    key = {"policy_step": policy_step(run_dir, "best"), "episodes": episodes,
+           "env": to_jsonable(config.env),
+           "board_seed": BOARD_SEED}  # fmt: skip
+    path = run_dir / BOARD_FILE
+    if path.is_file():
+        cached = json.loads(path.read_text())
+        if {k: cached.get(k) for k in key} == key:
+            return cached
+    env = make_env(config.env)
+    try:
+        agent, _ = restore_agent(run_dir, env, "best", "cpu")
+        result = evaluate(agent, env, episodes, 0, reset_seeds=board_seeds(episodes))
+    finally:
+        env.close()
+    out = {**key, "mean_return": result.mean_return, "returns": result.returns.tolist(),
+           "walks": result.walks_fraction, "mean_length": result.mean_length}  # fmt: skip
+    path.write_text(json.dumps(out, indent=1) + "\n")
+    return out
