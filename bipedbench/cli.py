@@ -763,7 +763,13 @@ _RayGpus = Annotated[float, typer.Option(help="--executor ray: GPUs per task.")]
 @reproduce_app.command("paper")
 def reproduce_paper(
     robot: Annotated[RobotName, typer.Option(help="Robot.")] = "walker2d",
-    backend: Annotated[BackendName, typer.Option(help="Simulator.")] = "pybullet",
+    backend: Annotated[
+        BackendName | None,
+        typer.Option(
+            help="Simulator (default: the robot's table's, Walker2d pybullet, Atlas mujoco; "
+            "why: bipedbench/reproduce.py)."
+        ),
+    ] = None,
     seeds: Annotated[
         str, typer.Option(help="Number of seeds (5: seeds 0-4), or a list/range: 0,3,7 or 0-4.")
     ] = "5",
@@ -799,13 +805,13 @@ def reproduce_paper(
     (finished runs are skipped, killed ones resumed), then write ROOT/report/report.md."""
     import shlex
 
-    from bipedbench.reproduce import paper_specs
+    from bipedbench.reproduce import DEFAULT_BACKEND, paper_specs
 
     try:
         specs = paper_specs(
             out,
             robot,
-            backend,
+            backend or DEFAULT_BACKEND[robot],
             parse_seeds(seeds),
             methods.split(",") if methods else None,
             steps,

@@ -205,3 +205,38 @@ def test_ray_sweep_finishes_every_run_after_a_worker_is_killed(tmp_path):
         with (cfg / f"s{seed}" / "evaluations.csv").open() as f:
             steps = [int(r["step"]) for r in csv.DictReader(f)]
         assert steps == [150, 300, 450, 600, 750, 900]
+
+
+def test_reproduce_paper_on_atlas_resumes_after_a_kill(tmp_path):
+    """The Atlas table from a fresh clone: its default simulator, the paper's 1M-step budget
+    unless told, resumed after a kill, reported (the paper's Atlas column as reference)."""
+    from bipedbench.reproduce import DEFAULT_BACKEND
+
+    assert DEFAULT_BACKEND["atlas"] == "mujoco"
+    assert paper_specs(tmp_path, "atlas", "mujoco", [0])[0].steps == 1_000_000
+    root = tmp_path / "atlas"
+    command = [
+        sys.executable, "-m", "bipedbench.cli", "reproduce", "paper", "--robot", "atlas",
+        "--methods", "td3_rd,atd3_gait", "--seeds", "1", "--steps", "600", "--out", str(root),
+        "--jobs", "2", "--run-args", TINY, "--similarity-episodes", "1",
+    ]  # fmt: skip
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True)  # fmt: skip
+    checkpoint = root / "td3_rd" / "s0" / "checkpoints" / "latest.json"
+    deadline = time.monotonic() + 120
+    while not checkpoint.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert checkpoint.exists(), "the first run never checkpointed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    specs = paper_specs(root, "atlas", "mujoco", [0], ["td3_rd", "atd3_gait"], 600)
+    assert run_state(specs[0]) == "resume"
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert f"resuming: {specs[0].run_dir}" in done.stdout
+    assert all(run_state(s) == "finished" for s in specs)
+    config = (specs[0].run_dir / "config.json").read_text()
+    assert '"gym_id": "bipedbench/Atlas-mujoco-v0"' in config
+    assert '"min_right_heel_strikes": 3' in config, "Atlas' walking thresholds are recorded"
+    report = (root / "report" / "report.md").read_text()
+    assert "bipedbench/Atlas-mujoco-v0" in report and "| 3117.75 ± 337.90" in report
