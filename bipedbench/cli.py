@@ -1180,8 +1180,17 @@ def rollout(
         None, help="Also draw the first episode (poses, joint angles, contacts) to this PNG."
     ),
     spawn: bool = typer.Option(False, help="Open the .rrd in the rerun viewer."),
+    video: str | None = typer.Option(
+        None,
+        help="Also film the first episode (the env's rgb_array side view) to this .gif (or "
+        ".mp4 with imageio-ffmpeg), at real speed.",
+    ),
+    video_shrink: int = typer.Option(
+        1, min=1, help="--video: keep every n-th pixel (2: 320 × 240, a quarter the size)."
+    ),
 ) -> None:
-    """Run a policy deterministically and log its rollouts to a rerun .rrd file."""
+    """Run a policy deterministically and log its rollouts to a rerun .rrd file (and, with
+    --video, film the first episode)."""
     from bipedbench.backends import BACKENDS
     from bipedbench.rerun_log import check_writable, spawn_viewer, write_rrd
     from bipedbench.robots.registry import ROBOTS
@@ -1211,9 +1220,13 @@ def rollout(
     policy_name = run_dir_or_checkpoint or policy or "random"
     act: Policy | None = None
     try:
-        for out in (rrd, png):
+        for out in (rrd, png, video):
             if out is not None:
                 check_writable(out)
+        if video is not None:
+            from bipedbench.video import check_video_path
+
+            check_video_path(video)
         if run_dir_or_checkpoint is None:
             act = make_policy(policy_name, seed)
     except (OSError, ValueError) as e:
@@ -1239,6 +1252,8 @@ def rollout(
                 plot_rollout(eps[0], env.unwrapped.robot, png)
         except OSError as e:
             raise fail(str(e), code=1) from None
+        if video is not None:
+            _film(trained, robot, backend, act, seed, max_steps, video, video_shrink)
     finally:
         env.close()
     for ep in eps:
@@ -1248,12 +1263,35 @@ def rollout(
             f"return {ep.total_return:.2f}",
             highlight=False,
         )
-    console.print(f"wrote {rrd}" + (f" and {png}" if png else ""), highlight=False)
+    console.print(f"wrote {rrd}" + "".join(f" and {p}" for p in (png, video) if p),
+                  highlight=False)  # fmt: skip
     if spawn:
         try:
             console.print(spawn_viewer(rrd), highlight=False)
         except RuntimeError as e:
             raise fail(str(e), code=1) from None
+
+
+def _film(
+    trained, robot, backend, act, seed: int, max_steps: int | None, video: str, shrink: int
+) -> None:
+    """The first episode again (deterministic: the same seed, the same policy), rendered."""
+    from bipedbench.rollout import make_env
+    from bipedbench.training.environment import make_env as make_config_env
+    from bipedbench.video import record_episode, write_video
+
+    if trained is None:
+        env = make_env(robot, backend, render_mode="rgb_array")
+    else:
+        kwargs = {**trained.env_kwargs, "render_mode": "rgb_array"}
+        env = make_config_env(dataclasses.replace(trained, env_kwargs=kwargs))
+    try:
+        frames, seconds = record_episode(env, act, seed, max_steps)
+        write_video(frames, video, seconds, shrink)
+    except (OSError, RuntimeError, ValueError) as e:
+        raise _fail(str(e), 1) from None
+    finally:
+        env.close()
 
 
 if __name__ == "__main__":

@@ -288,11 +288,12 @@ def run_rollout(
     ]
 
 
-def make_env(robot: str, backend: str) -> gym.Env:
-    """``gymnasium.make`` of the bipedbench env; unknown names raise ``ValueError``."""
+def make_env(robot: str, backend: str, **kwargs: Any) -> gym.Env:
+    """``gymnasium.make`` of the bipedbench env (with env ``kwargs``); unknown names raise
+    ``ValueError``."""
     import bipedbench
 
-    return gym.make(bipedbench.env_id(robot, backend))
+    return gym.make(bipedbench.env_id(robot, backend), **kwargs)
 
 
 @dataclass(frozen=True)
