@@ -601,8 +601,9 @@ def analyze(
     cadence, step length, speed); writes gait_similarity.json and gait_curves.png."""
     from bipedbench.analysis.gait_similarity import gait_similarity, load_human_gait
     from bipedbench.report import plot_gait_curves
-    from bipedbench.rollout import load_policy, run_rollout
+    from bipedbench.rollout import run_rollout
     from bipedbench.training.environment import make_env as make_config_env
+    from bipedbench.training.evaluation import load_run_policy
 
     try:
         trained = _run_env(str(run_dir))
@@ -613,7 +614,7 @@ def analyze(
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     try:
-        act = load_policy(run_dir, env, policy)
+        act = load_run_policy(run_dir, env, policy)
         eps = run_rollout(env, act, episodes=episodes, seed=seed, policy_name=str(run_dir))
         result = gait_similarity(
             [e.joint_pos for e in eps],
@@ -1194,8 +1195,9 @@ def rollout(
     from bipedbench.backends import BACKENDS
     from bipedbench.rerun_log import check_writable, spawn_viewer, write_rrd
     from bipedbench.robots.registry import ROBOTS
-    from bipedbench.rollout import Policy, load_policy, make_env, make_policy, run_rollout
+    from bipedbench.rollout import Policy, make_env, make_policy, run_rollout
     from bipedbench.training.environment import make_env as make_config_env
+    from bipedbench.training.evaluation import load_run_policy
 
     def fail(message: str, code: int = 2) -> typer.Exit:
         return _fail(message, code)
@@ -1238,7 +1240,7 @@ def rollout(
     try:
         if act is None:
             try:
-                act = load_policy(policy_name, env)
+                act = load_run_policy(policy_name, env)
             except (OSError, RuntimeError, ValueError) as e:
                 raise fail(str(e), code=1) from None
         eps = run_rollout(

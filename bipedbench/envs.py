@@ -220,8 +220,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     substep stale); v2 has PyBullet build the robot with its own MJCF importer, from a
     model written like walker2d.xml (global coordinates, inertia from the geoms), as
     pybullet_envs does (``"roboschool-mjcf"`` settings). With ``joint_ranges="roboschool"``
-    it is the stock model, and ``benchmarks/roboschool_parity.py`` runs both side by side:
-    the two simulations are identical to the last bit (``benchmarks/RESULTS.md``).
+    it is the stock model, and ``benchmarks/experiments/roboschool_parity.py`` runs both side
+    by side: the two simulations are identical to the last bit (``benchmarks/RESULTS.md``).
 
     Known differences from pybullet_envs' walker:
     - ``electricity`` uses the action clipped to [−1, 1]; Roboschool uses the raw action

@@ -13,24 +13,8 @@ import numpy as np
 
 from bipedbench import paper
 from bipedbench.analysis.gait_similarity import JOINTS, POINTS, GaitSimilarity, resample
-
-
-def _pyplot():
-    """matplotlib's pyplot on the Agg backend (files only, no display needed)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: str | Path) -> Path:
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    _pyplot().close(fig)
-    return path
+from bipedbench.figures import pyplot as _pyplot
+from bipedbench.figures import save as _save
 
 
 def plot_gait_curves(result: GaitSimilarity, path: str | Path, title: str = "") -> Path:

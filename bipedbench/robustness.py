@@ -52,8 +52,8 @@ _STANDARD_V1: dict[str, list[float]] = {
 
 SUITES: dict[str, dict[str, list[float]]] = {
     # ±30 and ±60 N s pushes: at the envs' 4.1 ms physics step the spinning torso turns part of
-    # such a push into vertical momentum (benchmarks/push_momentum.py), so these cells measure
-    # a violent shove as each simulator integrates it, not a known impulse.
+    # such a push into vertical momentum (benchmarks/experiments/push_momentum.py), so these
+    # cells measure a violent shove as each simulator integrates it, not a known impulse.
     "standard-v1": _STANDARD_V1,
     # Pushes of ±5 and ±10 N s, which both simulators deliver within 2 % along x.
     "standard-v2": {**_STANDARD_V1, "push": [-10.0, -5.0, 5.0, 10.0]},
@@ -309,7 +309,8 @@ def write_outputs(cells: list[Cell], score: float, out: Path, meta: dict[str, An
 
 
 def _plot(cells: list[Cell], path: Path) -> None:
-    from bipedbench.report import _pyplot, _save
+    from bipedbench.figures import pyplot as _pyplot
+    from bipedbench.figures import save as _save
 
     plt = _pyplot()
     names = sorted({c.perturbation for c in cells} - {"none"})
@@ -397,3 +398,55 @@ def push_recovery(
         else:
             hi = mid
     return PushRecovery(backend, direction, lo, hi, probes)
+
+
+def mujoco_push_momentum(impulse: float, divisions: int = 1) -> np.ndarray:
+    """The (x, z) momentum of Walker2d-mujoco-v2 one control step after a pure +x push of
+    ``impulse`` N s on the torso, in zero gravity from rest, the time step divided by
+    ``divisions`` (``benchmarks/experiments/push_momentum.py``; the push tests). It reaches
+    into the backend's MuJoCo model on purpose: gravity off, the push as a raw force."""
+    import gymnasium as gym
+    import mujoco
+
+    import bipedbench
+
+    env = gym.make(bipedbench.env_id("walker2d", "mujoco", "v2")).unwrapped
+    env.reset(seed=0)
+    b = env.backend
+    model, data = b._model, b._data
+    model.opt.gravity[:] = 0.0
+    data.qvel[:] = 0.0
+    model.opt.timestep = env.robot.physics_dt / divisions
+    mujoco.mj_forward(model, data)
+    for k in range(env.robot.substeps * divisions):
+        data.xfrc_applied[b._torso, 0] = impulse / env.robot.physics_dt if k < divisions else 0.0
+        mujoco.mj_step(model, data)
+    mujoco.mj_forward(model, data)
+    mujoco.mj_subtreeVel(model, data)
+    out = data.subtree_linvel[b._torso][[0, 2]] * model.body_subtreemass[b._torso]
+    env.close()
+    return out
+
+
+def pybullet_push_momentum(impulse: float) -> np.ndarray:
+    """As :func:`mujoco_push_momentum`, on Walker2d-pybullet-v2 through the env's own push."""
+    import gymnasium as gym
+
+    import bipedbench
+
+    env = gym.make(
+        bipedbench.env_id("walker2d", "pybullet", "v2"),
+        perturbation={"push_impulse": impulse, "push_steps": (1,)},
+    ).unwrapped
+    env.reset(seed=0)
+    b = env.backend
+    b._p.setGravity(0, 0, 0)
+    for joint in range(b._p.getNumJoints(b._body)):
+        b._p.resetJointState(b._body, joint, b._p.getJointState(b._body, joint)[0], 0.0)
+    env.step(np.zeros(6))
+    total = np.zeros(3)
+    for link in b._link_index.values():
+        state = b._p.getLinkState(b._body, link, computeLinkVelocity=1, computeForwardKinematics=1)
+        total += b._p.getDynamicsInfo(b._body, link)[0] * np.array(state[6])
+    env.close()
+    return total[[0, 2]]

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
@@ -102,24 +101,6 @@ def make_policy(name: str, seed: int = 0) -> Policy:
     if name not in builtin:
         raise ValueError(f"unknown policy {name!r}; built-in: {', '.join(POLICY_NAMES)}")
     return builtin[name]()
-
-
-def load_policy(path: str | Path, env: gym.Env, which: str = "best") -> Policy:
-    """The trained policy (``best`` or ``last``) of a run directory, or of a policy file in
-    one (``RUN/best_policy.pt``, ``RUN/checkpoints/step_<N>.pt``), acting on ``env``.
-
-    Raises ``FileNotFoundError`` for a missing path, ``ValueError`` for a directory that
-    is not a usable run (its messages name the problem).
-    """
-    from bipedbench.training.evaluation import AgentPolicy
-    from bipedbench.training.runs import locate_run, restore_agent
-
-    p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"no run directory or checkpoint at {p}")
-    run_dir, policy = locate_run(p)
-    agent, _ = restore_agent(run_dir, env, which if policy == "best" else policy)
-    return AgentPolicy(agent, env)
 
 
 @dataclass

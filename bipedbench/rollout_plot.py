@@ -47,12 +47,10 @@ def plot_rollout(
     title: str | None = None,
 ) -> Path:
     """Writes a PNG: ``snapshots`` poses evenly spread over the episode, and joint angles."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    from bipedbench.figures import pyplot, save
     from bipedbench.rerun_log import body_colors
+
+    plt = pyplot()
 
     colors = {k: np.array(v) / 255 for k, v in body_colors(robot).items()}
     n = episode.n_steps
@@ -122,8 +120,4 @@ def plot_rollout(
     ax_c.set_xlim(ax_q.get_xlim())
     ax_c.set_xlabel("simulated time (s)")
     ax_c.set_title("foot contact", fontsize=9, loc="left")
-    fig.tight_layout()
-    out = Path(path)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save(fig, path)

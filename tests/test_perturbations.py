@@ -158,7 +158,7 @@ def test_a_strong_push_gains_momentum_error_from_the_time_step_not_from_the_push
     Euler step at the env's 4.1 ms then does not conserve the robot's linear momentum (≈ 25 N s
     along x and ≈ −31 N s along z one control step later). The error is the integrator's: it
     shrinks with the time step, to the exact impulse and no vertical momentum."""
-    from benchmarks.push_momentum import mujoco_momentum
+    from bipedbench.robustness import mujoco_push_momentum as mujoco_momentum
 
     coarse, fine = mujoco_momentum(30.0, 1), mujoco_momentum(30.0, 100)
     assert abs(coarse[0] - 30.0) > 3.0 and abs(coarse[1]) > 20.0

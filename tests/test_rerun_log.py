@@ -16,7 +16,8 @@ from bipedbench.cli import app
 from bipedbench.rerun_log import log_rollout, write_rrd
 from bipedbench.rewards.default import DEFAULT_TERMS
 from bipedbench.robots.registry import ROBOTS
-from bipedbench.rollout import load_policy, make_env, make_policy, run_rollout
+from bipedbench.rollout import make_env, make_policy, run_rollout
+from bipedbench.training.evaluation import load_run_policy
 from tests.conftest import BACKEND_NAMES
 
 MAX_STEPS = 8
@@ -157,9 +158,9 @@ def test_load_policy_errors_clearly(tmp_path):
     env = make_env("walker2d", "mujoco")
     try:
         with pytest.raises(FileNotFoundError, match="no run directory"):
-            load_policy(tmp_path / "missing", env)
+            load_run_policy(tmp_path / "missing", env)
         with pytest.raises(ValueError, match="not a bipedbench run directory"):
-            load_policy(tmp_path, env)
+            load_run_policy(tmp_path, env)
     finally:
         env.close()
 

@@ -88,8 +88,10 @@ def test_named_suites_are_versioned_and_frozen():
 def test_standard_v2_pushes_deliver_their_impulse(backend):
     """Every push of standard-v2 gives the robot its impulse along x within 2 % one control
     step later, at the env's own time step (zero gravity, from rest); standard-v1's 30 N s
-    does not (the integrator error of benchmarks/push_momentum.py), which is why v2 exists."""
-    from benchmarks.push_momentum import mujoco_momentum, pybullet_momentum
+    does not (the integrator error of benchmarks/experiments/push_momentum.py), which is why
+    v2 exists."""
+    from bipedbench.robustness import mujoco_push_momentum as mujoco_momentum
+    from bipedbench.robustness import pybullet_push_momentum as pybullet_momentum
 
     momentum = (lambda j: mujoco_momentum(j, 1)) if backend == "mujoco" else pybullet_momentum
     for level in {abs(x) for x in SUITES["standard-v2"]["push"]}:

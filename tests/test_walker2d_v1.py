@@ -7,7 +7,6 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
-import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -239,21 +238,16 @@ def test_run_records_the_env_version_and_kwargs(tmp_path):
 
 # --- live parity with pybullet_envs ----------------------------------------------------
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
-
 
 def _parity_module():
-    sys.path.insert(0, str(BENCHMARKS))
-    try:
-        import roboschool_parity
-    finally:
-        sys.path.remove(str(BENCHMARKS))
+    from bipedbench import roboschool_parity
+
     return roboschool_parity
 
 
 def _roboschool_missing() -> str | None:
     if importlib.util.find_spec("gym") is None:
-        return "gym 0.23.1 is not installed (benchmarks/roboschool_parity.py: install lines)"
+        return "gym 0.23.1 is not installed (bipedbench/roboschool_parity.py: install lines)"
     return _parity_module().roboschool_available()
 
 
@@ -264,7 +258,7 @@ def test_paired_episodes_match_roboschools_walker():
     """Same start angles, same actions: bipedbench v1 (joint_ranges="roboschool") and
     pybullet_envs' Walker2DBulletEnv-v0 simulate the same thing to the last bit (joint
     angles and speeds at every step), and their rewards agree to rounding
-    (benchmarks/roboschool_parity.py runs the full table)."""
+    (benchmarks/experiments/roboschool_parity.py runs the full table)."""
     parity = _parity_module()
     rows = parity.paired_rows({"random": 3, "zero": 2, "const +0.3": 2, "const +1": 1, "sine": 1})
     for row in rows:

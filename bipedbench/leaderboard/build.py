@@ -355,7 +355,8 @@ def _html_table(header: list[str], rows: list[list[str]], reference: list[str] |
 
 
 def _interval_figure(rows: list[tuple[str, str, float, float, float]], path: Path) -> None:
-    from bipedbench.report import _pyplot, _save
+    from bipedbench.figures import pyplot as _pyplot
+    from bipedbench.figures import save as _save
 
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(11, 1.2 + 0.45 * len(rows)))
@@ -381,7 +382,8 @@ def _profile_figure(tables: dict[str, list[Entry]], path: Path) -> None:
     return, normalised by the table's best seed, exceeds τ; one panel per table."""
     from rliable import library as rly
 
-    from bipedbench.report import _pyplot, _save
+    from bipedbench.figures import pyplot as _pyplot
+    from bipedbench.figures import save as _save
 
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(tables), figsize=(6 * len(tables), 3.6), squeeze=False)

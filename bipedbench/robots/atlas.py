@@ -38,7 +38,7 @@ from bipedbench.robots.description import (
     RobotDescription,
     Sphere,
 )
-from bipedbench.task import WalkTaskConfig
+from bipedbench.robots.model import WalkTaskConfig
 
 SAGITTAL_JOINTS = ("r_leg_hpy", "r_leg_kny", "r_leg_aky", "l_leg_hpy", "l_leg_kny", "l_leg_aky")
 RANGES_DEG = {"hpy": (-25.0, 115.0), "kny": (0.0, 150.0), "aky": (-45.0, 45.0)}

@@ -4,8 +4,52 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from bipedbench.rewards.default import DefaultRewardParams
 from bipedbench.robots.description import RobotDescription
-from bipedbench.task import WalkTaskConfig
+
+#: Six sagittal joints: the action and the joint part of the observation.
+ACTION_DIM = 6
+
+
+@dataclass(frozen=True)
+class WalkTaskConfig:
+    """Per-robot constants of the task.
+
+    Attributes:
+        reward: constants of the default reward r^d.
+        reset_noise: each joint starts at ``reset_joint_pos`` + uniform(−noise, noise), rad.
+        reset_joint_pos: (6,) nominal joint angles at reset, canonical order, rad.
+        target_distance: the walk target lies this far ahead along +x, m.
+        max_episode_steps: episodes are truncated after this many control steps.
+        progress_sites: names of description sites whose mean x, y is the robot's position
+            for the progress potential and the angle to the target (Roboschool's mean over
+            the robot's "parts"); empty: the root frame's origin.
+        contacts_observed_late: ``obs[20:22]`` holds the previous step's foot contacts
+            (zeros at reset and after the first step), as Roboschool computes them after
+            the observation; ``info["foot_contacts"]`` is always the current step's.
+        joint_signs: (6,) per joint, ±1: the action's and the observed joint's sign
+            relative to the description's flexion-positive convention (−1 where a model's
+            stock convention is the opposite, e.g. Roboschool's knee).
+        leg_length: hip-to-sole length of a straight leg, m; with the episode's duration it
+            sets the thresholds of the ``walks`` verdict (:mod:`bipedbench.analysis.walking`).
+    """
+
+    reward: DefaultRewardParams
+    reset_noise: float = 0.1
+    reset_joint_pos: tuple[float, ...] = (0.0,) * 6
+    target_distance: float = 1000.0
+    max_episode_steps: int = 1000
+    progress_sites: tuple[str, ...] = ()
+    contacts_observed_late: bool = False
+    joint_signs: tuple[float, ...] = (1.0,) * 6
+    leg_length: float = 1.01
+
+    def __post_init__(self) -> None:
+        if len(self.joint_signs) != ACTION_DIM or any(
+            s not in (-1.0, 1.0) for s in self.joint_signs
+        ):
+            raise ValueError(f"joint_signs must be six values of ±1, got {self.joint_signs}")
+
 
 #: Simulator settings presets every backend knows (see each backend's docstring).
 SIM_SETTINGS: tuple[str, ...] = ("bipedbench", "roboschool", "roboschool-mjcf")

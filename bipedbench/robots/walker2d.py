@@ -43,8 +43,7 @@ from bipedbench.robots.description import (
     TorqueActuator,
     capsule_inertial,
 )
-from bipedbench.robots.model import RobotModel
-from bipedbench.task import WalkTaskConfig
+from bipedbench.robots.model import RobotModel, WalkTaskConfig
 
 DENSITY = 1000.0
 POWER = 0.40

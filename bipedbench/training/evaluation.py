@@ -121,6 +121,25 @@ def evaluate(
     return EvalResult(returns, lengths, verdicts if len(verdicts) == episodes else None)
 
 
+def load_run_policy(path, env: gym.Env, which: str = "best") -> AgentPolicy:
+    """The trained policy (``best`` or ``last``) of a run directory, or of a policy file in
+    one (``RUN/best_policy.pt``, ``RUN/checkpoints/step_<N>.pt``), acting on ``env``.
+
+    Raises ``FileNotFoundError`` for a missing path, ``ValueError`` for a directory that
+    is not a usable run (its messages name the problem).
+    """
+    from pathlib import Path
+
+    from bipedbench.training.runs import locate_run, restore_agent
+
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"no run directory or checkpoint at {p}")
+    run_dir, policy = locate_run(p)
+    agent, _ = restore_agent(run_dir, env, which if policy == "best" else policy)
+    return AgentPolicy(agent, env)
+
+
 class AgentPolicy:
     """A trained agent as an observation → action policy, keeping its observation window.
 

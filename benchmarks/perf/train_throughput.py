@@ -7,8 +7,8 @@ learning steps. Candidates run in rounds in one process, in ABBA order (so a cha
 machine load hits all of them); the fp32 matmul peak is measured at the start and the end of
 the run, and ``--write`` refuses a run in which it moved by more than 10 %. Usage::
 
-    python benchmarks/train_throughput.py                  # 2 rounds, 2,000 + 3,000 steps
-    python benchmarks/train_throughput.py --threads 1 --write   # also updates RESULTS.md
+    python -m benchmarks.perf.train_throughput                  # 2 rounds, 2,000 + 3,000 steps
+    python -m benchmarks.perf.train_throughput --threads 1 --write   # also updates RESULTS.md
 
 Rates are taken between the first and the last episode end of the learning phase (complete
 episodes, each followed by its updates), the same way for every candidate:
@@ -37,10 +37,9 @@ from pathlib import Path
 
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
-from isolated_update import update_flops, update_rate
-from results_file import update_results
-from sb3_protocol import sb3_td3
+from benchmarks.lib.isolated_update import update_flops, update_rate
+from benchmarks.lib.results_file import update_results
+from benchmarks.lib.sb3_protocol import sb3_td3
 
 ENV_ID = "bipedbench/Walker2d-mujoco-v0"
 MAX_DRIFT = 0.10
@@ -355,7 +354,7 @@ def main() -> None:
         )
     elif args.write:
         mark_start, mark_end = f"<!-- {args.section}:start -->", f"<!-- {args.section}:end -->"
-        command = "python benchmarks/train_throughput.py " + " ".join(sys.argv[1:])
+        command = "python -m benchmarks.perf.train_throughput " + " ".join(sys.argv[1:])
         section = "\n".join(
             [
                 mark_start,

@@ -3,9 +3,9 @@
 Not part of the test suite (``testpaths = ["tests"]``); run on its own, single-threaded so
 numbers are comparable on a shared machine::
 
-    python -m pytest benchmarks/bench_micro.py --benchmark-only \\
+    python -m pytest benchmarks/perf/bench_micro.py --benchmark-only \\
         --benchmark-storage=benchmarks/baselines --benchmark-save=baseline
-    python -m pytest benchmarks/bench_micro.py --benchmark-only \\
+    python -m pytest benchmarks/perf/bench_micro.py --benchmark-only \\
         --benchmark-storage=benchmarks/baselines --benchmark-compare \\
         --benchmark-compare-fail=median:20%
 
@@ -16,9 +16,7 @@ numbers are comparable on a shared machine::
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -27,13 +25,11 @@ import pytest
 import torch
 
 import bipedbench
+from benchmarks.lib.isolated_update import random_batch
 from bipedbench.agents import get_agent
 from bipedbench.backends import BACKENDS
 from bipedbench.robots.registry import ROBOTS
 from bipedbench.training.buffer import ReplayBuffer
-
-sys.path.insert(0, str(Path(__file__).parent))
-from isolated_update import random_batch
 
 
 @pytest.fixture(autouse=True, scope="module")

@@ -1,6 +1,7 @@
 """Random-action stability of the Atlas envs: counts ``info["sim_unstable"]``.
 
-Usage: ``python benchmarks/atlas_stability.py [--episodes 1000] [--backends mujoco pybullet]``.
+Usage: ``python -m benchmarks.experiments.atlas_stability [--episodes 1000]
+[--backends mujoco pybullet]``.
 Each episode: ``reset(seed=i)``, uniform random actions in [-1, 1] (seeded), until the
 episode terminates or is truncated (1000 steps).
 """

@@ -4,7 +4,7 @@ For each backend and direction, a bisection over the impulse (N s along ±x on t
 control step 200, ``bipedbench.robustness.PUSH_STEP``) between 0 and ``--high``; each probe is
 10 deterministic episodes, and one survives when it does not fall before its end::
 
-    python benchmarks/push_recovery.py RUN_DIR [--write]
+    python -m benchmarks.experiments.push_recovery RUN_DIR [--write]
 """
 
 from __future__ import annotations
@@ -12,8 +12,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from results_file import update_results
-
+from benchmarks.lib.results_file import update_results
 from bipedbench.robustness import PUSH_STEP, push_recovery
 
 START, END = "<!-- push_recovery:start -->", "<!-- push_recovery:end -->"
@@ -43,7 +42,8 @@ def main() -> None:
     table = "\n".join(lines)
     section = (
         f"{START}\n## Push recovery\n\n"
-        f"Command: `python benchmarks/push_recovery.py {args.run_dir} --high {args.high} "
+        "Command: `python -m benchmarks.experiments.push_recovery "
+        f"{args.run_dir} --high {args.high} "
         f"--iterations {args.iterations} --write`. The run's best policy; push at control step "
         f"{PUSH_STEP}; ≥ 8 of 10 episodes must not fall.\n\n{table}\n{END}"
     )

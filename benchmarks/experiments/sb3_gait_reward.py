@@ -10,7 +10,8 @@ suite's evaluation seeds, and each episode's ``walks`` verdict. ``evaluations.cs
 columns of a run's, so ``bipedbench report`` draws it beside one::
 
     pip install -e '.[bench]'
-    python benchmarks/sb3_gait_reward.py --steps 300000 --version v1 --out runs/sb3-td3-gait-s0
+    python -m benchmarks.experiments.sb3_gait_reward --steps 300000 --version v1 \
+        --out runs/sb3-td3-gait-s0
 
 Compare with bipedbench's own trainer on the same env, reward and budget::
 
@@ -25,7 +26,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import sys
 import time
 from pathlib import Path
 
@@ -34,11 +34,9 @@ import numpy as np
 import torch
 
 import bipedbench
+from benchmarks.lib.sb3_protocol import sb3_td3
 from bipedbench.training.evaluation import evaluate
 from bipedbench.wrappers import GaitReward
-
-sys.path.insert(0, str(Path(__file__).parent))
-from sb3_protocol import sb3_td3
 
 
 class SB3Policy:

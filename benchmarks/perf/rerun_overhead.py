@@ -6,8 +6,8 @@ it (:func:`bipedbench.rerun_log.log_rollout`: recording every step, then writing
 ends it (``hold`` policy, seed 0: the Walker2d falls after ~60–140 steps) and a full-length
 1000-step episode (termination ignored, standing in for a policy that walks to the time limit).
 
-    python benchmarks/rerun_overhead.py            # print the table
-    python benchmarks/rerun_overhead.py --write    # also update benchmarks/RESULTS.md
+    python -m benchmarks.perf.rerun_overhead            # print the table
+    python -m benchmarks.perf.rerun_overhead --write    # also update benchmarks/RESULTS.md
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from results_file import update_results
 
+from benchmarks.lib.results_file import update_results
 from bipedbench.rerun_log import log_rollout
 from bipedbench.rollout import make_env, make_policy, run_rollout
 
@@ -124,7 +124,7 @@ def main() -> None:
         "`rr.send_columns` and written to an `.rrd`); median of "
         f"{args.rounds} alternating rounds.\n"
         "Budget: at most 2× (issue 6).\n\n"
-        f"Command: `python benchmarks/rerun_overhead.py --write`. Machine: {machine}.\n\n"
+        f"Command: `python -m benchmarks.perf.rerun_overhead --write`. Machine: {machine}.\n\n"
         f"{body}\n\n"
         "Recording the episode (link poses, state) is a per-step cost; writing the `.rrd`\n"
         "adds a fixed cost per file (tens of ms: rerun's encoder threads, footer) plus a\n"

@@ -21,8 +21,8 @@ FLOPs from ``isolated_update.update_flops`` over the whole update time, as
 the ceiling if the rest cost nothing (over matmuls + optimiser and targets) and the matmuls
 alone; and the matmul rate inside the update against the hot replay. Usage::
 
-    python benchmarks/update_anatomy.py --threads 1            # prints the tables
-    python benchmarks/update_anatomy.py --threads 1 --write    # also updates RESULTS.md
+    python -m benchmarks.perf.update_anatomy --threads 1            # prints the tables
+    python -m benchmarks.perf.update_anatomy --threads 1 --write    # also updates RESULTS.md
 """
 
 from __future__ import annotations
@@ -36,17 +36,14 @@ import types
 from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import torch
 from torch.utils._python_dispatch import TorchDispatchMode
 
-sys.path.insert(0, str(Path(__file__).parent))
-from isolated_update import random_batch, update_flops
-from results_file import update_results
-from train_throughput import cpu_model, matmul_gflops
-
+from benchmarks.lib.isolated_update import random_batch, update_flops
+from benchmarks.lib.results_file import update_results
+from benchmarks.perf.train_throughput import cpu_model, matmul_gflops
 from bipedbench.agents import get_agent
 from bipedbench.agents.common import Batch
 from bipedbench.agents.seed_stack import SeedStack
@@ -257,7 +254,7 @@ def main() -> None:
     section = "update_anatomy" + ("" if args.threads == 1 else f"_{args.threads}threads")
     section += "" if args.seeds == 1 else f"_{args.seeds}seeds"
     start, end = f"<!-- {section}:start -->", f"<!-- {section}:end -->"
-    command = "python benchmarks/update_anatomy.py " + " ".join(sys.argv[1:])
+    command = "python -m benchmarks.perf.update_anatomy " + " ".join(sys.argv[1:])
     text = (
         f"{start}\n## Where an update's time goes, {args.threads} thread(s)"
         + ("" if args.seeds == 1 else f", {args.seeds} seeds stacked")

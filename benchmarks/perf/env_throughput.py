@@ -6,8 +6,8 @@ physics substeps of one control step; no observation, reward or Python env aroun
 and gymnasium's ``Walker2d-v5`` as the reference env. Rounds alternate between the
 candidates so that machine noise hits all of them alike; the median round is reported.
 
-    python benchmarks/env_throughput.py               # print the table
-    python benchmarks/env_throughput.py --write       # also update benchmarks/RESULTS.md
+    python -m benchmarks.perf.env_throughput               # print the table
+    python -m benchmarks.perf.env_throughput --write       # also update benchmarks/RESULTS.md
 """
 
 from __future__ import annotations
@@ -22,9 +22,9 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-from results_file import update_results
 
 import bipedbench
+from benchmarks.lib.results_file import update_results
 from bipedbench.backends import make_backend
 from bipedbench.robots.registry import ROBOTS
 
@@ -143,7 +143,7 @@ def main() -> None:
     table = "\n".join(rows)
     report = (
         f"{START}\n## Env throughput\n\n"
-        "Command: `python benchmarks/env_throughput.py "
+        "Command: `python -m benchmarks.perf.env_throughput "
         f"--steps {args.steps} --rounds {args.rounds} --write`\n\n"
         f"Machine: {machine()}. Measured {time.strftime('%Y-%m-%d')}.\n\n"
         "Random actions, resets included, through `gymnasium.make` (so with its wrappers); "

@@ -17,9 +17,9 @@ Two measurements, each side by side in one process:
 Both at ``--threads`` torch threads and the given matmul precisions (``highest`` = fp32,
 ``medium`` = bf16 multiplies). ``--write`` puts the table into RESULTS.md.
 
-    python benchmarks/batched_seeds.py --agents td3,atd3_rnn --seeds 1,2,5,10 --write
-    python benchmarks/batched_seeds.py --end-to-end --agents td3 --seeds 5 --steps 3000 --write
-    python benchmarks/batched_seeds.py --whole-machine --seeds 5 --steps 3000 --write
+    python -m benchmarks.perf.batched_seeds --agents td3,atd3_rnn --seeds 1,2,5,10 --write
+    python -m benchmarks.perf.batched_seeds --end-to-end --agents td3 --seeds 5 --steps 3000 --write
+    python -m benchmarks.perf.batched_seeds --whole-machine --seeds 5 --steps 3000 --write
 """
 
 from __future__ import annotations
@@ -36,10 +36,8 @@ from pathlib import Path
 
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
-from isolated_update import interleaved_seconds
-from results_file import update_results
-
+from benchmarks.lib.isolated_update import interleaved_seconds
+from benchmarks.lib.results_file import update_results
 from bipedbench.agents import get_agent
 from bipedbench.agents.common import Batch
 from bipedbench.agents.seed_stack import SeedStack
@@ -130,8 +128,8 @@ WHOLE_MACHINE_ENV = "v2"
 SB3_WORKER = f"""
 import sys, torch, gymnasium as gym
 import bipedbench
-sys.path.insert(0, {str(Path(__file__).parent)!r})
-from sb3_protocol import sb3_td3
+sys.path.insert(0, {str(Path(__file__).resolve().parents[2])!r})  # the repository root
+from benchmarks.lib.sb3_protocol import sb3_td3
 torch.set_num_threads(1)
 seed, steps = int(sys.argv[1]), int(sys.argv[2])
 env = gym.make("bipedbench/Walker2d-pybullet-{WHOLE_MACHINE_ENV}")
@@ -249,7 +247,7 @@ def main() -> None:
         else f"isolated updates at batch {BATCH}, {args.blocks} ABBA blocks of "
         f"{args.per_block} updates, medians"
     )
-    command = "python benchmarks/batched_seeds.py " + shown_args(sys.argv[1:])
+    command = "python -m benchmarks.perf.batched_seeds " + shown_args(sys.argv[1:])
     section_id = f"batched_seeds_{mode.replace('-', '_')}_{args.threads}t"
     start, end = f"<!-- {section_id}:start -->", f"<!-- {section_id}:end -->"
     cpu = platform.processor() or platform.machine()
@@ -286,7 +284,7 @@ def write_whole_machine(args: argparse.Namespace, load: tuple[float, ...]) -> No
     sb3 = results[0][1]
     rows = [f"| {name} | {t:.0f} s | {sb3 / t:.2f}× |" for name, t in results]
     print("\n".join(rows))
-    command = "python benchmarks/batched_seeds.py " + shown_args(sys.argv[1:])
+    command = "python -m benchmarks.perf.batched_seeds " + shown_args(sys.argv[1:])
     start, end = (
         "<!-- batched_seeds_whole_machine:start -->",
         "<!-- batched_seeds_whole_machine:end -->",

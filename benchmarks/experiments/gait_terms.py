@@ -3,7 +3,7 @@
 Shows that the gait reward (computed in core from the backend state's foot contacts and
 joint angles) fires on real simulator data, the same way on each backend::
 
-    python benchmarks/gait_terms.py RUN_DIR [--episodes 1] [--seed 0]
+    python -m benchmarks.experiments.gait_terms RUN_DIR [--episodes 1] [--seed 0]
 """
 
 from __future__ import annotations
@@ -12,7 +12,8 @@ import argparse
 from pathlib import Path
 
 from bipedbench.backends import BACKENDS
-from bipedbench.rollout import gait_analysis, load_policy, make_env, run_rollout
+from bipedbench.rollout import gait_analysis, make_env, run_rollout
+from bipedbench.training.evaluation import load_run_policy
 from bipedbench.training.runs import read_run_config
 
 
@@ -30,7 +31,7 @@ def main() -> None:
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for backend in BACKENDS.names():
         env = make_env(robot, backend)
-        policy = load_policy(args.run_dir, env)
+        policy = load_run_policy(args.run_dir, env)
         for ep in run_rollout(env, policy, episodes=args.episodes, seed=args.seed):
             gait = gait_analysis(ep)
             sums = " | ".join(

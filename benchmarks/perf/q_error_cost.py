@@ -8,7 +8,7 @@ reservoir of 1,000 snapshots taken along random-action episodes (PyBullet keeps 
 ``saveState`` copies inside its physics server, in this process), and the time of 1,000
 true-Q rollouts of a fixed policy (zero action) from those states::
 
-    python benchmarks/q_error_cost.py --write
+    python -m benchmarks.perf.q_error_cost --write
 
 With ``--policy-run RUN`` (repeatable; a trained run with ``best_policy.pt``), also the
 time of one true-Q measurement of that policy, one rollout at a time against
@@ -16,7 +16,7 @@ time of one true-Q measurement of that policy, one rollout at a time against
 (``true_q_lockstep``, the trainer's way), from ``--policy-states`` states sampled along
 ``--transitions`` steps of the policy with exploration noise 0.1 (as training does)::
 
-    python benchmarks/q_error_cost.py --policy-run runs/paper/atd3_rnn_rd/s0 --write
+    python -m benchmarks.perf.q_error_cost --policy-run runs/paper/atd3_rnn_rd/s0 --write
 """
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch
-from results_file import update_results
 
 import bipedbench  # noqa: F401
+from benchmarks.lib.results_file import update_results
 from bipedbench.agents.common import policy_batch
 from bipedbench.analysis.q_error import StateReservoir, StoredState, true_q, true_q_lockstep
 from bipedbench.rewards.spec import parse_reward_spec
@@ -139,7 +139,7 @@ def lockstep_section(args: argparse.Namespace) -> str:
     runs = " ".join(f"--policy-run {r}" for r in args.policy_run)
     return (
         f"{LOCKSTEP[0]}\n## `--q-error`: true-Q rollouts one at a time and side by side\n\n"
-        f"Command: `python benchmarks/q_error_cost.py {runs} --policy-states "
+        f"Command: `python -m benchmarks.perf.q_error_cost {runs} --policy-states "
         f"{args.policy_states} --transitions {args.transitions} --horizon {args.horizon} "
         f"--q-error-envs {k} --write`. {cpu_name()}, torch "
         f"{torch.__version__}, {torch.get_num_threads()} thread(s), load average "
@@ -186,7 +186,7 @@ def main() -> None:
     table = "\n".join(lines)
     section = (
         f"{START}\n## `--q-error`: reservoir memory and measurement time\n\n"
-        f"Command: `python benchmarks/q_error_cost.py --states {args.states} --transitions "
+        f"Command: `python -m benchmarks.perf.q_error_cost --states {args.states} --transitions "
         f"{args.transitions} --horizon {args.horizon} --write`. Python "
         f"{platform.python_version()}, {platform.machine()}. The reservoir keeps "
         f"{args.states} states however long the run, so this is also its cost per million "

@@ -1,12 +1,13 @@
 """Learning-curve report of paper-budget training runs, beside the paper's figures.
 
 Reads the run directories written by ``bipedbench run`` (started, e.g., with
-``benchmarks/train_agents.py run ...``), copies each run's ``config.json`` and
+``benchmarks/experiments/train_agents.py run ...``), copies each run's ``config.json`` and
 ``evaluations.csv`` into ``benchmarks/runs/<name>/`` (so the data lives in the repo), draws
 ``benchmarks/learning_curves.png`` and, with ``--write``, replaces the ``learning`` section
 of ``benchmarks/RESULTS.md``::
 
-    python benchmarks/learning_report.py runs/td3-walker2d-mujoco-s0 runs/atd3_rnn-... --write
+    python -m benchmarks.experiments.learning_report runs/td3-walker2d-mujoco-s0 \
+        runs/atd3_rnn-... --write
 
 A run that was stopped early is reported as far as it got, with the command that finishes
 it (``bipedbench run --resume DIR``).
@@ -21,13 +22,12 @@ import shlex
 import shutil
 from pathlib import Path
 
-import matplotlib
+from benchmarks.lib.results_file import update_results
+from bipedbench.figures import pyplot, save
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
-from results_file import update_results
+plt = pyplot()
 
-HERE = Path(__file__).parent
+HERE = Path(__file__).resolve().parents[1]  # benchmarks/
 START, END = "<!-- learning:start -->", "<!-- learning:end -->"
 
 # The paper's statistic: highest test reward, mean ± SD over 5 seeds, Roboschool Walker2d
@@ -90,15 +90,14 @@ def main() -> None:
     ax.set_ylabel("mean evaluation return (10 episodes, r^d)")
     ax.grid(alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(HERE / "learning_curves.png", dpi=110)
+    save(fig, HERE / "learning_curves.png")
 
     report = "\n".join(
         [
             START,
             "## Learning (paper-budget runs)",
             "",
-            "Command: `python benchmarks/learning_report.py "
+            "Command: `python -m benchmarks.experiments.learning_report "
             + " ".join(str(p) for p in args.runs)
             + " --write`. A run stopped early finishes with `bipedbench run --resume DIR`. "
             "Data: `benchmarks/runs/`; curves: `benchmarks/learning_curves.png`.",

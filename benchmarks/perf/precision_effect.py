@@ -6,7 +6,7 @@
 2. Seed-matched training runs at both precisions (same seeds, same everything else), their
    evaluation returns::
 
-       python benchmarks/precision_effect.py --agent td3 --steps 60000 --seeds 0,1 --write
+       python -m benchmarks.perf.precision_effect --agent td3 --steps 60000 --seeds 0,1 --write
 
 One seed-matched pair is not a learning-quality verdict: RL returns differ more between seeds
 than this, so the table shows whether the bf16 runs stay within that spread.
@@ -24,10 +24,8 @@ from pathlib import Path
 
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
-from isolated_update import random_batch
-from results_file import update_results
-
+from benchmarks.lib.isolated_update import random_batch
+from benchmarks.lib.results_file import update_results
 from bipedbench.agents import get_agent
 from bipedbench.training.config import EnvConfig, RunConfig, TrainConfig
 from bipedbench.training.loop import Trainer
@@ -107,7 +105,7 @@ def main() -> None:
             )
             print(runs[-1], flush=True)
     if args.write:
-        command = "python benchmarks/precision_effect.py " + " ".join(sys.argv[1:])
+        command = "python -m benchmarks.perf.precision_effect " + " ".join(sys.argv[1:])
         section = "\n".join(
             [
                 MARK_START,

@@ -10,7 +10,8 @@ bipedbench's Roboschool-parity walker, ``bipedbench/Walker2d-pybullet-v2`` (``--
 episodes of the env's reward (r^d), writing ``evaluations.csv`` like a bipedbench run::
 
     pip install -e '.[bench]'
-    python benchmarks/zoo_anchor.py --steps 300000 --version v1 --out runs/zoo-td3-v1rs-s0
+    python -m benchmarks.experiments.zoo_anchor --steps 300000 --version v1 \
+        --out runs/zoo-td3-v1rs-s0
 
 Compare with bipedbench's own TD3 on the same env and budget::
 

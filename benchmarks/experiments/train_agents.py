@@ -3,13 +3,14 @@
 Full runs, one per agent (the paper's budget: 300k steps on Walker2d; ≈ 30 min of updates for
 TD3 and ≈ 2 h for ATD3_RNN on a 2-core CPU)::
 
-    python benchmarks/train_agents.py run --agent td3 --env Walker2d-v5
-    python benchmarks/train_agents.py run --agent atd3_rnn --backend mujoco --robot walker2d
+    python -m benchmarks.experiments.train_agents run --agent td3 --env Walker2d-v5
+    python -m benchmarks.experiments.train_agents run --agent atd3_rnn --backend mujoco \
+        --robot walker2d
 
 prints and runs ``bipedbench run ... --steps 300000 --out runs/bench-...`` (resume a killed
 one with ``bipedbench run --resume runs/bench-...``). Update speed at the paper's sizes::
 
-    python benchmarks/train_agents.py updates --threads 1
+    python -m benchmarks.experiments.train_agents updates --threads 1
 """
 
 from __future__ import annotations
@@ -18,12 +19,10 @@ import argparse
 import shlex
 import subprocess
 import sys
-from pathlib import Path
 
 import torch
 
-sys.path.insert(0, str(Path(__file__).parent))
-from isolated_update import update_rate
+from benchmarks.lib.isolated_update import update_rate
 
 
 def updates_per_second(agent: str, obs_dim: int, act_dim: int, seconds: float) -> float:

@@ -1,0 +1,1 @@
+"""Experiments: parity with Roboschool, learning anchors, gait terms, pushes, Atlas stability."""

@@ -1,0 +1,1 @@
+"""Speed benchmarks: env steps, updates, training throughput, logging and measurement costs."""
