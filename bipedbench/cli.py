@@ -599,45 +599,13 @@ def analyze(
 ) -> None:
     """Gait similarity to humans of a run's policy (the paper's cosine, DTW, Fréchet,
     cadence, step length, speed); writes gait_similarity.json and gait_curves.png."""
-    from bipedbench.analysis.gait_similarity import gait_similarity, load_human_gait
-    from bipedbench.report import plot_gait_curves
-    from bipedbench.rollout import run_rollout
-    from bipedbench.training.environment import make_env as make_config_env
-    from bipedbench.training.evaluation import load_run_policy
+    from bipedbench.run_analysis import analyze_run
 
     try:
-        trained = _run_env(str(run_dir))
-        if trained is None:
-            raise ConfigError(f"{run_dir} is not a run on a bipedbench robot env (no gait to cut)")
-        human = load_human_gait(reference, speed)
-        env = make_config_env(trained)
-    except (ValueError, OSError) as exc:
-        raise _fail(str(exc)) from None
-    try:
-        act = load_run_policy(run_dir, env, policy)
-        eps = run_rollout(env, act, episodes=episodes, seed=seed, policy_name=str(run_dir))
-        result = gait_similarity(
-            [e.joint_pos for e in eps],
-            [e.foot_contacts for e in eps],
-            [e.link_pos[:, 0, 0] for e in eps],
-            env.unwrapped.dt,
-            human,
-        )
+        _, result, png = analyze_run(run_dir, episodes, policy, reference, speed, seed, out)
     except (OSError, RuntimeError, ValueError) as exc:
         raise _fail(str(exc)) from None
-    finally:
-        env.close()
     target = out or run_dir / "analysis"
-    target.mkdir(parents=True, exist_ok=True)
-    data = {
-        "run_dir": str(run_dir),
-        "env": env.spec.id if env.spec else "",
-        **_analysis_settings(run_dir, policy, episodes, seed, reference, speed),
-        "mean_length": float(np.mean([e.n_steps for e in eps])),
-        **result.to_dict(),
-    }
-    (target / "gait_similarity.json").write_text(json.dumps(data, indent=2) + "\n")
-    png = plot_gait_curves(result, target / "gait_curves.png", f"{data['env']} · {run_dir.name}")
     table = Table("joint", "cosine", "DTW (deg)", "Fréchet (deg)", "in human ±SD band")
     for name, j in result.joints.items():
         table.add_row(
@@ -673,62 +641,23 @@ def report(
 ) -> None:
     """Reward table (the paper's statistic, IQM + 95 % CI, walking seeds), learning curves
     and optionally gait similarity and the board return, as report.md + PNGs."""
-    from bipedbench.report import write_report
-    from bipedbench.training.evaluation import board_return
+    from bipedbench.run_analysis import report_runs
 
     try:
-        sims = _similarities(run_dirs, episodes) if similarity else None
-        board = (
-            {str(Path(r)): board_return(r, board_episodes) for r in run_dirs}
-            if board_episodes
-            else None
-        )
-        path = write_report(run_dirs, out, sims, board=board)
+        path = report_runs(run_dirs, out, similarity, episodes, board_episodes)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     typer.echo(f"wrote {path} and {out / 'learning_curves.png'}")
 
 
-def _analysis_settings(
-    run_dir: Path, policy: str, episodes: int, seed: int, reference: Path | None, speed: str
-) -> dict[str, Any]:
-    """What an analysis depends on, as ``gait_similarity.json`` records it."""
-    from bipedbench.training.runs import policy_step
+def _report_run_set(dirs: list[Path], out: Path, similarity: bool, episodes: int) -> None:
+    from bipedbench.run_analysis import report_runs
 
-    return {
-        "policy": policy,
-        "policy_step": policy_step(run_dir, policy),
-        "episodes": episodes,
-        "seed": seed,
-        "reference": str(reference) if reference else "packaged",
-        "speed": speed,
-    }
-
-
-def _similarities(run_dirs: list[Path], episodes: int) -> dict[str, dict]:
-    """``bipedbench analyze`` of each run (best policy), keyed by run directory; an analysis
-    already in ``RUN/analysis`` of the same best policy, episodes and reference is reused
-    (rollouts are deterministic: it would come out the same)."""
-    out = {}
-    for run_dir in run_dirs:
-        analysis = run_dir / "analysis" / "gait_similarity.json"
-        if analysis.is_file():
-            done = json.loads(analysis.read_text())
-            wanted = _analysis_settings(run_dir, "best", episodes, 0, None, "Free")
-            if all(done.get(k) == v for k, v in wanted.items()):
-                out[str(run_dir)] = done
-                continue
-        analyze(
-            run_dir,
-            episodes=episodes,
-            policy="best",
-            reference=None,
-            speed="Free",
-            seed=0,
-            out=None,
-        )
-        out[str(run_dir)] = json.loads(analysis.read_text())
-    return out
+    try:
+        path = report_runs(dirs, out, similarity, episodes)
+    except (ValueError, OSError) as exc:
+        raise _fail(str(exc)) from None
+    typer.echo(f"wrote {path} and {out / 'learning_curves.png'}")
 
 
 reproduce_app = typer.Typer(
@@ -823,7 +752,7 @@ def reproduce_paper(
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
     dirs = [s.run_dir for s in specs]
-    report(dirs, out=out / "report", similarity=True, episodes=similarity_episodes)
+    _report_run_set(dirs, out / "report", similarity=True, episodes=similarity_episodes)
 
 
 @app.command()
@@ -882,7 +811,7 @@ def sweep(
         _execute_run_set(specs, jobs, batch_seeds, executor, ray_address, ray_cpus, ray_gpus)
     except (ValueError, OSError) as exc:
         raise _fail(str(exc)) from None
-    report([s.run_dir for s in specs], out=out / "report", similarity=False, episodes=1)
+    _report_run_set([s.run_dir for s in specs], out / "report", similarity=False, episodes=1)
 
 
 def _execute_run_set(
