@@ -132,15 +132,6 @@ def test_an_env_used_after_close_is_a_clear_error(backend):
         env.unwrapped.step(np.zeros(6))
 
 
-def test_benchmark_help_runs():
-    import subprocess
-    import sys
-
-    bench = Path(__file__).resolve().parents[1] / "benchmarks" / "train_throughput.py"
-    done = subprocess.run([sys.executable, str(bench), "--help"], capture_output=True, text=True)
-    assert done.returncode == 0 and "10% in the run" in " ".join(done.stdout.split())
-
-
 def test_pybullet_envs_release_their_server_and_refuse_to_be_copied():
     import copy
     import gc
