@@ -39,9 +39,9 @@ def test_the_catalogue_commands_start():
         "        runpy.run_module(m, run_name='__main__')\n"
         "    except SystemExit as e:\n"
         "        assert e.code in (0, None), (m, e.code)\n"
-        "    print('ok', m)\n"
+        "    print('@@started', m)\n"
     )
     done = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True,
                           timeout=300)  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stdout.count("ok ") == len(with_help), done.stdout
+    assert done.stdout.count("@@started ") == len(with_help), done.stdout
