@@ -60,8 +60,8 @@ TABLE_FAMILIES: dict[str, tuple[tuple[str, ...], ...]] = {"walker2d": (("v1", "v
 MAX_CONFIG_INT = 4096
 MAX_AGENT_NUMEL = 2**24
 MAX_WINDOW = 64
-#: Seconds one seed's measurement on one table may take (an honest ATD3_RNN seed: ≈ 1 min
-#: for 100 Walker2d episodes on one CPU core).
+#: Seconds one seed's measurement on one table may take (100 episodes of at most 1000
+#: steps; an honest policy needs a fraction of it, a runaway config is stopped).
 TIME_BUDGET = 900.0
 TOLERANCE = 0.05
 TOLERANCE_ABS = 10.0
