@@ -12,7 +12,8 @@ env it is valid for (``verify.table_envs``: Walker2d v1 and v2), marked with the
 trained on. Columns, **measured** by the verifier on the board's episodes (the same reset
 seeds for every entry): each seed's mean return over the episodes, aggregated over seeds as
 the IQM with its 95 % stratified-bootstrap CI (rliable; the ranking), mean ± SD, the optimality
-gap (normalised by the table's best seed), the probability of beating the table's TD3 entry,
+gap (normalised by the table's best seed), the probability of beating the table's TD3 entry
+trained on its env,
 the fraction of episodes that walk and the mean episode length. **Claimed** (italic, never
 re-measured): the paper's statistic — each seed's highest 10-episode test return during
 training, checked only to be reachable by its policy —, steps, wall time, hardware, and the
