@@ -320,7 +320,7 @@ def write_report(
         "Σ r^d), the paper's statistic; IQM with a 95 % stratified-bootstrap CI over the seeds "
         "(rliable); a seed walks when most episodes of its best evaluation walk (its robot's "
         "thresholds, `bipedbench.analysis.walking`: Walker2d ≥ 5 m and ≥ 10 right heel "
-        "strikes, Atlas ≥ 1.12 m and ≥ 3). Scores from different "
+        "strikes, Atlas ≥ 4.31 m and ≥ 3). Scores from different "
         "backends are not comparable.",
         "",
         reward_table_md(rows, robot),

@@ -19,11 +19,12 @@ RUNS = Path(__file__).resolve().parents[1] / "benchmarks" / "runs"
 def test_thresholds_scale_from_the_anchor_by_leg_length_and_duration():
     assert criteria_for(1.01, 16.5) == WalkCriteria(5.0, 10)
     atlas = criteria_for(0.870, 4.0)
-    assert (atlas.min_displacement, atlas.min_right_heel_strikes) == (1.12, 3)
-    # twice the duration, twice the distance and the strikes; longer legs: further, slower
-    assert criteria_for(1.01, 33.0) == WalkCriteria(10.0, 20)
+    assert (atlas.min_displacement, atlas.min_right_heel_strikes) == (4.31, 3)
+    # twice the duration: the same distance (a fall's reach is the legs'), twice the strikes;
+    # four times the legs: four times the distance, half the cadence
+    assert criteria_for(1.01, 33.0) == WalkCriteria(5.0, 20)
     tall = criteria_for(4 * 1.01, 16.5)
-    assert (tall.min_displacement, tall.min_right_heel_strikes) == (10.0, 5)
+    assert (tall.min_displacement, tall.min_right_heel_strikes) == (20.0, 5)
     with pytest.raises(ValueError, match="must be > 0"):
         criteria_for(0.0, 4.0)
 
@@ -62,6 +63,18 @@ def test_standing_and_falling_do_not_walk(env_id, policy, walks, lasts):
         assert verdict.right_heel_strikes < criteria.min_right_heel_strikes
     else:
         assert steps < 1000
+
+
+def test_an_atlas_that_shuffles_forward_and_falls_does_not_walk():
+    """Recorded from the TD3 pilot on Atlas-mujoco-v0 (evaluation at 215k steps): 3.1 m and
+    9.5 right heel strikes in 1.7 s, then a fall; the Walker2d-derived distance would have
+    called it a walk if it were scaled by the episode's duration."""
+    atlas = criteria_for(0.870, 4.0)
+    shuffle = np.tile([True] * 20 + [False] * 25, 10)[:427]  # a strike every 45 steps
+    verdict = walk_verdict(0.0, 3.14, shuffle, atlas)
+    assert verdict.right_heel_strikes >= atlas.min_right_heel_strikes
+    assert not verdict.walks, "a shuffle into a fall is not a walk"
+    assert walk_verdict(0.0, 4.5, shuffle, atlas).walks
 
 
 def test_a_trained_walker_walks():

@@ -13,18 +13,20 @@ bonus (return ≈ 1000, no displacement) and lunging forward to fall (≈ 100 st
 Ten right heel strikes are ten gait cycles: a robot that slides or hops on one planted foot
 while pushing with the other moves but does not step. Both must hold.
 
-Every other robot gets the anchor's thresholds scaled by dynamic similarity
-(:func:`criteria_for`), from its leg length L and episode duration T: walks of the same
-Froude number move at a speed ∝ √(g L) and step at a cadence ∝ √(g / L), so
+Every other robot gets the anchor's thresholds scaled (:func:`criteria_for`) from its leg
+length L and episode duration T, each by what its rationale depends on:
 
-- ``min_displacement`` = 5 m · √(L / 1.01 m) · T / 16.5 s,
-- ``min_right_heel_strikes`` = ⌈10 · √(1.01 m / L) · T / 16.5 s⌉.
+- ``min_displacement`` = 5 m · L / 1.01 m: the distance that keeps a lunge-and-fall out
+  scales with the legs (a fall covers one to three leg lengths, however long the episode);
+- ``min_right_heel_strikes`` = ⌈10 · √(1.01 m / L) · T / 16.5 s⌉: walks of the same Froude
+  number step at a cadence ∝ √(g / L), over the episode's duration.
 
-Atlas (L = 0.870 m, 1000 steps of 4 ms = 4 s): 1.12 m and 3 right heel strikes — a walk of
-0.28 m/s with a gait cycle under 1.3 s (the paper's Atlas gait cycle is 0.64 s). Standing
-(no displacement, no strike) and falling (the episode ends within ≈ 1 s, the pelvis moving
-< 0.6 m) both fail it. The thresholds are recorded with every result (a run's
-``config.json``, ``walk_criteria``) and are never tuned per run.
+Atlas (L = 0.870 m, 1000 steps of 4 ms = 4 s): 4.31 m and 3 right heel strikes — a walk of
+≥ 1.08 m/s on average (Froude number ≈ 0.14, a human's normal walk; the paper's Atlas runs at
+≈ 2.85 m/s) with a gait cycle under 1.3 s. Standing (no displacement, no strike) fails it, and
+so does falling: a TD3 pilot policy that shuffled 3.1 m forward in 1.7 s before falling
+(RESULTS, "Atlas pilot") does not walk. The thresholds are recorded with every result (a
+run's ``config.json``, ``walk_criteria``) and are never tuned per run.
 """
 
 from __future__ import annotations
@@ -67,7 +69,7 @@ def criteria_for(leg_length: float, episode_seconds: float) -> WalkCriteria:
     time = episode_seconds / ANCHOR_EPISODE_SECONDS
     ratio = leg_length / ANCHOR_LEG_LENGTH
     anchor = WalkCriteria()
-    displacement = round(anchor.min_displacement * math.sqrt(ratio) * time, 2)
+    displacement = round(anchor.min_displacement * ratio, 2)
     strikes = math.ceil(round(anchor.min_right_heel_strikes * time / math.sqrt(ratio), 6))
     return WalkCriteria(min_displacement=displacement, min_right_heel_strikes=max(strikes, 1))
 
