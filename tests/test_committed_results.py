@@ -46,12 +46,19 @@ def test_the_mujoco_run_re_evaluates_to_its_best_evaluation():
     assert _eval(run)["mean_return"] == pytest.approx(best, rel=0.02)
 
 
-def test_every_committed_actor_is_its_archive_s():
-    archived = set()
+def test_every_archived_seed_s_committed_actor_is_its_archive_s():
+    """A committed run whose curve is a leaderboard seed's keeps exactly that seed's weights
+    (runs that were never submitted, e.g. the Atlas pilot, keep their own)."""
+    curves = {}
     for archive in (ROOT / "leaderboard" / "submissions").glob("*.zip"):
-        _, blobs = read_archive(archive)
-        archived |= {sha256(b) for b in blobs.values()}
-    actors = sorted(RUNS.rglob("best_policy.safetensors"))
-    assert len(actors) >= 15
-    for actor in actors:
-        assert sha256(actor.read_bytes()) in archived, actor
+        submission, blobs = read_archive(archive)
+        for seed in submission["seeds"]:
+            curves[json.dumps(seed["evaluations"])] = sha256(blobs[seed["weights"]])
+    checked = 0
+    for actor in sorted(RUNS.rglob("best_policy.safetensors")):
+        with (actor.parent / "evaluations.csv").open(newline="") as f:
+            curve = [[int(r["step"]), float(r["mean_return"])] for r in csv.DictReader(f)]
+        if json.dumps(curve) in curves:
+            assert sha256(actor.read_bytes()) == curves[json.dumps(curve)], actor
+            checked += 1
+    assert checked >= 15
