@@ -1029,7 +1029,8 @@ def leaderboard_verify(
     for table, scores in result.scores.items():
         mark = " (trained here)" if table == result.trained_on else ""
         line = ", ".join(
-            f"s{k} {v.mean_return:.1f}" + ("" if np.isnan(v.walks) else f" ({v.walks:.0%} walk)")
+            f"s{k} {v.mean_return:.1f}"
+            + ("" if np.isnan(v.walks_fraction) else f" ({v.walks_fraction:.0%} walk)")
             for k, v in sorted(scores.items())
         )
         typer.echo(f"verified {archive}: {table}{mark}, board return over {episodes} episodes: "

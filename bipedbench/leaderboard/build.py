@@ -141,7 +141,7 @@ def _entries(path: Path, result: Verified, robustness: bool) -> list[Entry]:
                 steps=sub["steps"],
                 claimed=np.array([s["best_return"] for s in seeds]),
                 verified=np.array([scores[s["seed"]].mean_return for s in seeds]),
-                walks=[scores[s["seed"]].walks for s in seeds],
+                walks=[scores[s["seed"]].walks_fraction for s in seeds],
                 lengths=[scores[s["seed"]].mean_length for s in seeds],
                 robustness=[claims[s["seed"]] for s in seeds if s["seed"] in claims],
                 robustness_rerun=robustness,

@@ -48,7 +48,7 @@ from bipedbench.leaderboard.archive import (  # noqa: F401  (SubmissionError: th
     read_archive,
     tensor_header,
 )
-from bipedbench.training.evaluation import BOARD_EPISODES, board_seeds
+from bipedbench.training.evaluation import BOARD_EPISODES, EvalResult, board_seeds
 
 #: Env kwargs that define a table of their own (name → accepted values). ``paper`` is the
 #: default joint ranges, the same table as no kwarg.
@@ -70,23 +70,6 @@ MAX_ROBUSTNESS_EPISODES = 100
 
 
 @dataclass
-class SeedScore:
-    """One seed's policy measured on one table env, on the board's episodes."""
-
-    returns: np.ndarray
-    lengths: np.ndarray
-    walks: float  # fraction of the episodes that walk (NaN where the env cannot tell)
-
-    @property
-    def mean_return(self) -> float:
-        return float(self.returns.mean())
-
-    @property
-    def mean_length(self) -> float:
-        return float(self.lengths.mean())
-
-
-@dataclass
 class Verified:
     """A verified submission: its JSON, the env it trained on, each seed measured on each
     table env, the robustness claims that carry their grid and, when re-run, their scores."""
@@ -94,7 +77,7 @@ class Verified:
     submission: dict[str, Any]
     trained_on: str
     kwargs: dict[str, Any]
-    scores: dict[str, dict[int, SeedScore]]
+    scores: dict[str, dict[int, EvalResult]]
     robustness_claims: dict[int, dict[str, Any]] = field(default_factory=dict)
     robustness: dict[int, float] = field(default_factory=dict)
 
@@ -157,7 +140,7 @@ def verify(
     kwargs = table_kwargs(env["kwargs"])
     agent_cls, config = _agent_config(submission["agent"])
     seeds = submission["seeds"]
-    scores: dict[str, dict[int, SeedScore]] = {}
+    scores: dict[str, dict[int, EvalResult]] = {}
     for table_id, _version in table_envs(env["robot"], env["backend"], env["version"]):
         try:
             made = gym.make(table_id, **kwargs)
@@ -271,7 +254,7 @@ def _policy(
     return agent
 
 
-def _measure(agent: Any, env: Any, episodes: int, budget: float, what: str) -> SeedScore:
+def _measure(agent: Any, env: Any, episodes: int, budget: float, what: str) -> EvalResult:
     from bipedbench.training.evaluation import EvaluationTimeout, evaluate
 
     try:
@@ -281,10 +264,10 @@ def _measure(agent: Any, env: Any, episodes: int, budget: float, what: str) -> S
         raise fail("time budget", f"{what}: {episodes} episodes ran past {budget:.0f} s") from None
     if not np.all(np.isfinite(result.returns)):
         raise fail("re-evaluation", f"{what}: the policy's returns are not finite")
-    return SeedScore(result.returns, result.lengths, result.walks_fraction)
+    return result
 
 
-def _check_claim(seed: dict[str, Any], score: SeedScore) -> None:
+def _check_claim(seed: dict[str, Any], score: EvalResult) -> None:
     """The claimed highest test return cannot exceed what the policy reaches in any board
     episode (a 10-episode mean of the same policy does not either, up to the tolerance)."""
     claimed, reached = float(seed["best_return"]), float(score.returns.max())
