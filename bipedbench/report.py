@@ -414,7 +414,7 @@ def plot_q_values(runs: list[RunRecord], path: str | Path) -> Path:
 
 
 def _q_error_md(runs: list[RunRecord]) -> str:
-    from bipedbench.analysis.q_error import QErrorConfig, last_window_mean_abs
+    from bipedbench.analysis.q_error import WINDOW_STEPS, last_window_mean_abs
 
     lines = [
         "| method | seed | measurements | states per true Q "
@@ -427,7 +427,7 @@ def _q_error_md(runs: list[RunRecord]) -> str:
             np.array([int(r["step"]) for r in rows]),
             np.array([float(r["normalised_error"]) for r in rows]),
             int(run.steps[-1]),
-            QErrorConfig().window_steps,
+            WINDOW_STEPS,
         )
         paper_run = run.reward == "paper_rd" and run.robot == "walker2d"
         ref = paper.Q_ERROR_PERCENT.get(run.agent) if paper_run else None

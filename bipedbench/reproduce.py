@@ -21,11 +21,14 @@ import shutil
 import subprocess
 import sys
 import time
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 from bipedbench import paper
+from bipedbench.training.checkpoint import write_json
+from bipedbench.training.config import ConfigError, EnvConfig, RunConfig, TrainConfig, from_dict
 
 State = Literal["finished", "resume", "new"]
 
@@ -39,17 +42,56 @@ DEFAULT_BACKEND = {"walker2d": "pybullet", "atlas": "mujoco"}
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run of the set: its directory and the ``bipedbench run`` arguments that start it."""
+    """One run of the set: its directory and the config that starts it."""
 
     method: str
     seed: int
     run_dir: Path
-    args: tuple[str, ...]
-    steps: int
+    config: RunConfig
+
+    @property
+    def steps(self) -> int:
+        assert self.config.train.steps is not None
+        return self.config.train.steps
 
     @property
     def log(self) -> Path:
         return self.run_dir.with_name(f"{self.run_dir.name}.log")
+
+
+def run_config(
+    agent: str,
+    reward: str,
+    backend: str,
+    robot: str,
+    seed: int,
+    steps: int | None = None,
+    q_error: bool = False,
+    overrides: Mapping[str, Any] | None = None,
+) -> RunConfig:
+    """The config of ``bipedbench run --backend B --robot R --agent A --reward W --seed S
+    --steps N [--q-error]`` (steps default to the robot's paper budget), with ``overrides``
+    (dotted paths, :meth:`RunConfig.with_fields`) on top; the agent's fields are checked."""
+    from bipedbench.agents import get_agent
+    from bipedbench.training.config import to_jsonable
+
+    cls = get_agent(agent)
+    steps = steps or paper.BUDGET.get(robot, paper.BUDGET["walker2d"])
+    config = RunConfig(
+        agent,
+        to_jsonable(cls.config_class()),
+        TrainConfig(steps=steps, seed=seed, q_error=q_error),
+        EnvConfig(backend, robot, None),
+        reward,
+    )
+    if overrides:
+        config = config.with_fields(overrides)
+        if config.agent != agent:
+            cls = get_agent(config.agent)
+    from_dict(cls.config_class, config.agent_config, f"agent {config.agent}")
+    if config.train.steps is None:
+        raise ConfigError("train.steps: a run of a set needs a step budget")
+    return config
 
 
 def paper_specs(
@@ -59,12 +101,12 @@ def paper_specs(
     seeds: list[int],
     methods: list[str] | None = None,
     steps: int | None = None,
-    run_args: list[str] | None = None,
+    overrides: Mapping[str, Any] | None = None,
     q_error: bool = False,
 ) -> list[RunSpec]:
     """The runs of the paper's table; with ``q_error`` also its Q-value-error runs (ATD3 and
-    ATD3_RNN on r^d − 0.5), every r^d − 0.5 run measuring ``--q-error``. Unknown methods
-    raise ``ValueError``."""
+    ATD3_RNN on r^d − 0.5), every r^d − 0.5 run measuring ``--q-error``. ``overrides``
+    apply to every run (:func:`run_config`). Unknown methods raise ``ValueError``."""
     default = [*paper.METHODS, *(m for m in paper.Q_ERROR_METHODS if m not in paper.METHODS)]
     methods = methods or (default if q_error else list(paper.METHODS))
     unknown = [m for m in methods if m not in paper.ALL_METHODS]
@@ -73,17 +115,13 @@ def paper_specs(
         raise ValueError(f"unknown method(s) {unknown}; the paper's are: {known}")
     if not seeds or any(s < 0 for s in seeds):
         raise ValueError(f"seeds must be non-negative integers, got {seeds}")
-    steps = steps or paper.BUDGET.get(robot, paper.BUDGET["walker2d"])
     out = []
     for name in methods:
         m = paper.ALL_METHODS[name]
         for seed in seeds:
-            run_dir = root / name / f"s{seed}"
-            args = ("--backend", backend, "--robot", robot, "--agent", m.agent)
-            args += ("--reward", m.reward, "--seed", str(seed), "--steps", str(steps))
-            if q_error and m.reward == "paper_rd":
-                args += ("--q-error",)
-            out.append(RunSpec(name, seed, run_dir, (*args, *(run_args or ())), steps))
+            measure = q_error and m.reward == "paper_rd"
+            config = run_config(m.agent, m.reward, backend, robot, seed, steps, measure, overrides)
+            out.append(RunSpec(name, seed, root / name / f"s{seed}", config))
     return out
 
 
@@ -95,23 +133,53 @@ def grid_specs(
     robots: list[str],
     seeds: list[int],
     steps: int | None = None,
-    run_args: list[str] | None = None,
+    overrides: Mapping[str, Any] | None = None,
 ) -> list[RunSpec]:
     """Every combination as ``ROOT/<agent>-<reward>-<robot>-<backend>/s<seed>`` (``bipedbench
-    sweep``); names are checked by the runs themselves, up front by :func:`check_grid`."""
+    sweep``); names are checked up front by :func:`check_grid`."""
+    check_grid(agents, rewards, backends, robots)
     out = []
     for agent in agents:
         for reward in rewards:
             for robot in robots:
                 for backend in backends:
                     name = f"{agent}-{reward.replace('+', '_')}-{robot}-{backend}"
-                    budget = steps or paper.BUDGET.get(robot, paper.BUDGET["walker2d"])
                     for seed in seeds:
-                        args = ("--backend", backend, "--robot", robot, "--agent", agent)
-                        args += ("--reward", reward, "--seed", str(seed), "--steps", str(budget))
-                        run_dir = root / name / f"s{seed}"
-                        out.append(RunSpec(name, seed, run_dir, (*args, *(run_args or ())), budget))
+                        config = run_config(
+                            agent, reward, backend, robot, seed, steps, overrides=overrides
+                        )
+                        out.append(RunSpec(name, seed, root / name / f"s{seed}", config))
     return out
+
+
+GRID_AXES = ("agents", "rewards", "backends", "robots")
+
+
+def load_grid(path: Path) -> tuple[dict[str, list[str]], list[int] | None]:
+    """A sweep's TOML ``[grid]`` table: the axes it gives (:data:`GRID_AXES`, as lists of
+    names) and its seeds (``None`` if it gives none)."""
+    import tomllib
+
+    try:
+        table = tomllib.loads(Path(path).read_text()).get("grid")
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"{path}: not a readable TOML grid ({exc})") from None
+    if not isinstance(table, dict):
+        raise ConfigError(f"{path}: needs a [grid] table")
+    unknown = sorted(set(table) - {*GRID_AXES, "seeds"})
+    if unknown:
+        raise ConfigError(f"{path}: unknown [grid] key(s) {unknown}")
+    for key, values in table.items():
+        if not isinstance(values, list):
+            raise ConfigError(f"{path}: [grid] {key} must be a list, got {values!r}")
+    axes = {k: [str(v) for v in table[k]] for k in GRID_AXES if k in table}
+    seeds = None
+    if "seeds" in table:
+        try:
+            seeds = [int(v) for v in table["seeds"]]
+        except (TypeError, ValueError):
+            raise ConfigError(f"{path}: [grid] seeds must be integers") from None
+    return axes, seeds
 
 
 def check_grid(
@@ -166,29 +234,28 @@ class Job:
             return first.log
         return first.run_dir.parent / f"seeds-{'-'.join(str(s.seed) for s in self.specs)}.log"
 
-
-def command(spec: RunSpec, state: State) -> list[str]:
-    """The ``bipedbench run`` command line that advances ``spec`` from ``state``."""
-    return job_command(Job((spec,), state))
+    @property
+    def config_file(self) -> Path:
+        """Where a new job's config is written for ``bipedbench run --config``."""
+        return self.log.with_suffix(".run.json")
 
 
 def job_command(job: Job) -> list[str]:
-    """The ``bipedbench run`` command line that advances every run of ``job``."""
+    """The ``bipedbench run`` command line that advances every run of ``job``; a new job's
+    config is written to :attr:`Job.config_file` first."""
     base = [sys.executable, "-m", "bipedbench.cli", "run"]
     common = ["--threads", "1", "--no-progress"]
     first = job.specs[0]
-    if len(job.specs) == 1:
-        if job.state == "resume":
-            return [*base, "--resume", str(first.run_dir), "--steps", str(first.steps), *common]
-        return [*base, *first.args, "--out", str(first.run_dir), *common]
+    batched = len(job.specs) > 1
     seeds = ",".join(str(s.seed) for s in job.specs)
-    root = str(first.run_dir.parent)
+    target = str(first.run_dir.parent if batched else first.run_dir)
     if job.state == "resume":
-        return [*base, "--resume", root, "--seeds", seeds, "--steps", str(first.steps), *common]
-    args = list(first.args)
-    i = args.index("--seed")
-    del args[i : i + 2]
-    return [*base, *args, "--seeds", seeds, "--out", root, *common]
+        chosen = ["--seeds", seeds] if batched else []
+        return [*base, "--resume", target, *chosen, "--steps", str(first.steps), *common]
+    job.config_file.parent.mkdir(parents=True, exist_ok=True)
+    write_json(job.config_file, first.config.to_dict())
+    chosen = ["--seeds", seeds] if batched else []
+    return [*base, "--config", str(job.config_file), *chosen, "--out", target, *common]
 
 
 def plan(specs: list[RunSpec], jobs: int, batch_seeds: bool, echo=print) -> list[Job]:
@@ -209,13 +276,10 @@ def plan(specs: list[RunSpec], jobs: int, batch_seeds: bool, echo=print) -> list
         return [Job((spec,), state) for spec, state in pending]
     groups: dict[tuple, list[RunSpec]] = {}
     for spec, state in pending:
-        args = list(spec.args)
-        if "--seed" in args:
-            i = args.index("--seed")
-            del args[i : i + 2]
-        groups.setdefault((spec.run_dir.parent, tuple(args), spec.steps, state), []).append(spec)
+        unseeded = json.dumps(spec.config.with_fields({"train.seed": 0}).to_dict(), sort_keys=True)
+        groups.setdefault((spec.run_dir.parent, unseeded, state), []).append(spec)
     out = []
-    for (_, _, _, state), members in groups.items():
+    for (_, _, state), members in groups.items():
         parts = min(len(members), max(1, jobs))
         for i in range(parts):
             chunk = members[i::parts]
@@ -330,3 +394,99 @@ def execute_ray(
             codes[spec.run_dir] = code
         echo(f"{'done' if code == 0 else 'failed'}: {job.name} (exit {code}; log {job.log})")
     return codes
+
+
+@dataclass(frozen=True)
+class Execution:
+    """How a run set executes (``--executor``, ``--jobs``, ``--batch-seeds``, ``--ray-*``)."""
+
+    executor: str = "local"
+    """local: subprocesses on this machine; ray: one Ray task per job."""
+    jobs: int = 0
+    """Runs (processes) at a time; 0: one per usable core."""
+    batch_seeds: str = "auto"
+    """on: the seeds of one config share a process; off: a process per seed; auto: on with
+    CUDA, off on a CPU (where batched seeds measured no faster, RESULTS)."""
+    ray_address: str | None = None
+    ray_cpus: float = 1.0
+    ray_gpus: float = 0.0
+
+    def validate(self) -> None:
+        if self.executor not in ("local", "ray"):
+            raise ConfigError(f"--executor takes local or ray, got {self.executor!r}")
+        if self.batch_seeds not in ("auto", "on", "off"):
+            raise ConfigError(f"--batch-seeds takes auto, on or off, got {self.batch_seeds!r}")
+        if self.jobs < 0:
+            raise ConfigError(f"--jobs must be ≥ 0, got {self.jobs}")
+
+    def batching(self) -> bool:
+        """Whether seeds are batched: ``auto`` decides by the presence of CUDA."""
+        if self.batch_seeds == "auto":
+            import torch
+
+            return torch.cuda.is_available()
+        return self.batch_seeds == "on"
+
+
+def execute_run_set(
+    specs: list[RunSpec], execution: Execution = Execution(), echo: Callable = print
+) -> None:
+    """Advances every unfinished run of ``specs``; raises :class:`ConfigError` naming the
+    runs that failed or did not finish."""
+    execution.validate()
+    batch = execution.batching()
+    jobs = execution.jobs or max(1, len(os.sched_getaffinity(0)))
+    if execution.executor == "ray":
+        codes = execute_ray(specs, echo, batch, execution.ray_address, execution.ray_cpus,
+                            execution.ray_gpus, jobs)  # fmt: skip
+    else:
+        codes = execute(specs, jobs, echo, batch_seeds=batch)
+    failed = [str(d) for d, code in codes.items() if code != 0]
+    if failed:
+        raise ConfigError(f"{len(failed)} run(s) failed (see their .log): {', '.join(failed)}")
+    unfinished = [str(s.run_dir) for s in specs if run_state(s) != "finished"]
+    if unfinished:
+        raise ConfigError(f"not finished: {', '.join(unfinished)}; run the same command again")
+
+
+def reproduce_paper(
+    root: Path,
+    robot: str = "walker2d",
+    backend: str | None = None,
+    seeds: list[int] | None = None,
+    methods: list[str] | None = None,
+    steps: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    q_error: bool = False,
+    execution: Execution = Execution(),
+    similarity_episodes: int = 10,
+    echo: Callable = print,
+) -> Path:
+    """``bipedbench reproduce paper``: the paper's table for ``robot`` (on ``backend``,
+    default :data:`DEFAULT_BACKEND`), executed resumably, then ``ROOT/report`` with the gait
+    similarity of every run; returns report.md's path."""
+    from bipedbench.run_analysis import report_runs
+
+    backend = backend or DEFAULT_BACKEND[robot]
+    specs = paper_specs(root, robot, backend, seeds or list(range(5)), methods, steps,
+                        overrides, q_error)  # fmt: skip
+    execute_run_set(specs, execution, echo)
+    return report_runs([s.run_dir for s in specs], root / "report", True, similarity_episodes)
+
+
+def run_sweep(
+    root: Path,
+    axes: Mapping[str, list[str]],
+    seeds: list[int],
+    steps: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    execution: Execution = Execution(),
+    echo: Callable = print,
+) -> Path:
+    """``bipedbench sweep``: every combination of ``axes`` (:data:`GRID_AXES`) × ``seeds``,
+    executed resumably, then ``ROOT/report``; returns report.md's path."""
+    from bipedbench.run_analysis import report_runs
+
+    specs = grid_specs(root, *(list(axes[k]) for k in GRID_AXES), seeds, steps, overrides)
+    execute_run_set(specs, execution, echo)
+    return report_runs([s.run_dir for s in specs], root / "report", False, 1)

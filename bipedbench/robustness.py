@@ -216,6 +216,40 @@ def run_suite(
     return suite_cells(agent, config.env, suite, backends, episodes, seed, done, record)
 
 
+def robustness_of_run(
+    run_dir: Path,
+    suite: str | Path = "standard",
+    backends: list[str] | None = None,
+    episodes: int = 10,
+    seed: int | None = None,
+    out: Path | None = None,
+    on_start: Callable[[int, int], None] | None = None,
+    on_cell: Callable[[Cell], None] | None = None,
+) -> Path:
+    """``bipedbench robustness``: the run's best policy on ``suite`` (a name of
+    :data:`SUITES` or a TOML file) on ``backends`` (default: the run's, then the others),
+    resumable through ``out/``:data:`PARTIAL`; writes :func:`write_outputs` to ``out``
+    (default ``RUN/robustness``) and returns robustness.md's path."""
+    from bipedbench.backends import BACKENDS
+    from bipedbench.training.runs import read_run_config
+
+    config = read_run_config(run_dir)
+    grid = load_suite(suite)
+    trained = config.env.backend or "pybullet"
+    chosen = backends or [trained] + [b for b in BACKENDS.names() if b != trained]
+    for b in chosen:
+        BACKENDS.get(b)
+    seed = config.train.seed if seed is None else seed
+    out = out or run_dir / "robustness"
+    cells, score = run_suite(run_dir, grid, chosen, episodes, seed, partial=out / PARTIAL,
+                             on_start=on_start, on_cell=on_cell)  # fmt: skip
+    meta = {"run_dir": str(run_dir), "suite": suite_name(suite), "grid": grid,
+            "episodes": episodes, "backends": chosen, "seed": seed}  # fmt: skip
+    table = write_outputs(cells, score, out, meta)
+    (out / PARTIAL).unlink(missing_ok=True)
+    return table
+
+
 def _read_partial(path: Path, key: dict[str, Any]) -> dict[CellKey, Cell]:
     """The cells of ``path`` if its first line is ``key`` (as JSON), else none; unreadable
     lines (a suite killed mid-write) are skipped."""

@@ -232,6 +232,30 @@ def test_resume_extends_a_finished_run_like_a_longer_run(tmp_path: Path) -> None
     assert [r[0] for r in rows("long")] == ["step", "300", "600", "900"]
 
 
+def test_a_run_again_from_its_config_json_is_the_same_run(tmp_path: Path) -> None:
+    """`run --config RUN/config.json` trains the saved config again: the same curves."""
+    run_ok(tmp_path / "first", *PENDULUM, *SMALL_NETS["td3"])
+    code, output = bipedbench("run", "--config", tmp_path / "first" / "config.json", "--out",
+                              tmp_path / "again", "--no-progress", "--threads", "1")  # fmt: skip
+    assert code == 0, output
+
+    def rows(run: str) -> list[list[str]]:
+        lines = (tmp_path / run / "evaluations.csv").read_text().splitlines()
+        return [line.split(",")[:-1] for line in lines]  # without wall_time
+
+    assert rows("first") == rows("again") and len(rows("first")) == 3
+    first, again = (json.loads((tmp_path / r / "config.json").read_text())["run"]
+                    for r in ("first", "again"))  # fmt: skip
+    assert first == again
+    code, output = bipedbench("run", "--config", tmp_path / "first" / "config.json", "--seed",
+                              "4", "--out", tmp_path / "x")  # fmt: skip
+    assert code == 1 and "only --out, --threads, --seeds" in output and "--seed" in output
+    (tmp_path / "bad.json").write_text('{"agent": "td3", "train": {"steps": -5}}')
+    code, output = bipedbench("run", "--config", tmp_path / "bad.json", "--out", tmp_path / "y")
+    assert code == 1 and "steps must be a positive integer" in output
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
 def test_tensorboard_events_hold_the_csv_scalars(tmp_path: Path) -> None:
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 

@@ -20,6 +20,7 @@ from bipedbench.analysis.q_error import (
     true_q_lockstep,
 )
 from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
+from bipedbench.training.q_error_probe import QErrorProbe
 from tests.conftest import BACKEND_NAMES
 
 GAMMA = 0.99
@@ -267,20 +268,20 @@ def test_a_resumed_q_error_run_measures_what_the_uninterrupted_run_does(
 
     crashing = Trainer(config, threads=1)
     crashing.start(tmp_path / "run")
-    measure = Trainer._measure_q
+    measure = QErrorProbe.measure
 
-    def measure_then_crash(self, true):
-        measure(self, true)
-        if self.state.step >= 750 and true:
+    def measure_then_crash(self, step, buffer, batch_size, agent, true):
+        measure(self, step, buffer, batch_size, agent, true)
+        if step >= 750 and true:
             raise Crash
 
-    monkeypatch.setattr(Trainer, "_measure_q", measure_then_crash)
+    monkeypatch.setattr(QErrorProbe, "measure", measure_then_crash)
     with pytest.raises(Crash):
         crashing.run(progress=False)
     monkeypatch.undo()
     resumed = Trainer(config, threads=1)
     resumed.resume(tmp_path / "run")
-    assert 0 < resumed.state.step < 750 and len(resumed.reservoir.states()) == 20
+    assert 0 < resumed.state.step < 750 and len(resumed.q_probe.reservoir.states()) == 20
     resumed.run(progress=False)
 
     def table(run):

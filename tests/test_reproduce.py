@@ -14,8 +14,10 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from bipedbench.cli import app, parse_seeds
-from bipedbench.reproduce import paper_specs, run_state
+from bipedbench.cli import app
+from bipedbench.cli.train import run_flag_overrides
+from bipedbench.reproduce import Job, job_command, paper_specs, run_config, run_state
+from bipedbench.training.config import parse_seeds, read_config_file
 
 TINY = "--start-steps 150 --eval-every 150 --eval-episodes 1 --hidden-sizes 8,8"
 TINY += " --checkpoint-every 150"
@@ -35,20 +37,44 @@ def test_seed_lists_and_bad_input():
 def test_the_paper_table_is_four_methods_at_the_paper_budget(tmp_path):
     specs = paper_specs(tmp_path, "walker2d", "pybullet", [0, 1])
     assert [s.method for s in specs[::2]] == ["td3_rd", "td3_gait", "atd3_gait", "atd3_rnn_gait"]
-    first = dict(zip(specs[0].args[::2], specs[0].args[1::2], strict=True))
-    assert first == {
-        "--backend": "pybullet",
-        "--robot": "walker2d",
-        "--agent": "td3",
-        "--reward": "paper_rd",
-        "--seed": "0",
-        "--steps": "300000",
-    }
+    first = specs[0].config
+    assert (first.env.backend, first.env.robot, first.agent, first.reward) == (
+        "pybullet", "walker2d", "td3", "paper_rd")  # fmt: skip
+    assert (first.train.seed, first.train.steps, specs[1].config.train.seed) == (0, 300_000, 1)
     assert paper_specs(tmp_path, "atlas", "mujoco", [0])[0].steps == 1_000_000
     with_q = paper_specs(tmp_path, "walker2d", "pybullet", [0], q_error=True)
     assert [s.method for s in with_q] == [*(s.method for s in specs[::2]), "atd3_rd", "atd3_rnn_rd"]
-    assert [("--q-error" in s.args) for s in with_q] == [True, False, False, False, True, True]
+    assert [s.config.train.q_error for s in with_q] == [True, False, False, False, True, True]
     assert specs[3].run_dir == tmp_path / "td3_gait" / "s1"
+
+
+def test_a_run_of_a_set_is_the_run_its_flags_describe(tmp_path):
+    """A run set's config (built as data, overrides from --run-args) is the config that
+    `bipedbench run` with the same flags trains with, field for field."""
+    from bipedbench.training.loop import Trainer
+
+    flags = ["--backend", "pybullet", "--robot", "walker2d", "--agent", "td3", "--reward",
+             "paper_rd", "--seed", "1", "--steps", "300", *TINY.split()]  # fmt: skip
+    out = tmp_path / "by-flags"
+    result = CliRunner().invoke(app, ["run", *flags, "--out", str(out), "--no-progress",
+                                      "--threads", "1"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    by_flags = read_config_file(out / "config.json")
+    config = run_config("td3", "paper_rd", "pybullet", "walker2d", 1, 300,
+                        overrides=run_flag_overrides(TINY.split()))  # fmt: skip
+    assert Trainer(config, 1).config == by_flags
+    # The command that starts it names the config written beside its log, nothing else.
+    spec = paper_specs(tmp_path / "set", "walker2d", "pybullet", [1], ["td3_rd"], 300,
+                       run_flag_overrides(TINY.split()))[0]  # fmt: skip
+    command = job_command(Job((spec,), "new"))
+    assert command[command.index("--config") + 1] == str(spec.log.with_suffix(".run.json"))
+    assert read_config_file(spec.log.with_suffix(".run.json")) == spec.config == config
+    refused = (("--seed 3", "set by the run set"), ("--threads 2", "set by the run set"),
+               ("--eval-every", "needs a value"), ("--no-such 1", "agent td3"))  # fmt: skip
+    for bad, match in refused:
+        with pytest.raises(ValueError, match=match):
+            run_config("td3", "paper_rd", "pybullet", "walker2d", 0,
+                       overrides=run_flag_overrides(bad.split()))  # fmt: skip
 
 
 def _reproduce(root: Path, steps: int) -> list[str]:

@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from bipedbench.rewards.shaping import DefaultReward, ShapedStep
+from bipedbench.rewards.spec import make_shaper, parse_reward_spec
 from bipedbench.training import EnvConfig, RunConfig, TrainConfig, Trainer
 from bipedbench.training.checkpoint import CheckpointError, load_checkpoint
-from bipedbench.training.rewards import make_reward_shaper
 
 TINY = {"hidden_sizes": [16, 16]}
 
@@ -86,10 +86,10 @@ def test_shaper_rewards_corrections_and_termination(tmp_path: Path) -> None:
     assert float(first["return"]) == pytest.approx(expected_return)
 
 
-def test_reward_hook_accepts_default() -> None:
-    assert isinstance(make_reward_shaper("default"), DefaultReward)
+def test_reward_spec_accepts_default() -> None:
+    assert isinstance(make_shaper(parse_reward_spec("default")), DefaultReward)
     with pytest.raises(ValueError):
-        make_reward_shaper("no-such-reward-term+42")
+        parse_reward_spec("no-such-reward-term+42")
 
 
 def test_same_seed_gives_the_same_evaluation_table(tmp_path: Path) -> None:
@@ -240,7 +240,7 @@ def test_auto_threads_logs_the_measured_count(tmp_path: Path) -> None:
 
 
 def test_eta_comes_from_the_learning_rate_not_the_random_phase() -> None:
-    from bipedbench.training.loop import LearningEta
+    from bipedbench.training.progress import LearningEta
 
     eta = LearningEta(total=1000, done=0, start_steps=100)
     assert eta.seconds_left(90, now=1.0) is None  # random steps say nothing about learning

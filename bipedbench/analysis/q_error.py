@@ -175,22 +175,11 @@ def true_q_lockstep(
     return trues
 
 
-@dataclass(frozen=True)
-class QErrorConfig:
-    """When and how much the true-Q error is measured (defaults: the paper's)."""
-
-    estimate_every: int = 1_000
-    """Estimated Q over buffer pairs every this many steps."""
-    estimate_pairs: int = 10_000
-    """Buffer (s, a) pairs per estimate."""
-    true_every: int = 10_000
-    """True Q every this many steps."""
-    states: int = 1_000
-    """Restored states per true-Q measurement (the reservoir's capacity)."""
-    horizon: int = 500
-    """Steps per true-Q rollout at most."""
-    window_steps: int = 50_000
-    """The run's figure averages the measurements in its last this many steps."""
+#: The paper's protocol's fixed numbers (the run's settings are TrainConfig's q_error_*):
+#: buffer (s, a) pairs per estimate of the critic's Q,
+ESTIMATE_PAIRS = 10_000
+#: and the window of steps the run's figure averages its last measurements over.
+WINDOW_STEPS = 50_000
 
 
 def normalised_error(estimate: float, true: float) -> float:

@@ -76,7 +76,7 @@ class Entry:
         return f"{self.env_id}" + (f" ({kwargs})" if kwargs else "")
 
 
-def _one_line(exc: BaseException) -> str:
+def one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).split())
     if not isinstance(exc, SubmissionError):
         text = f"verifier: {type(exc).__name__}: {text}"
@@ -110,7 +110,7 @@ def load_entries(
             if again:
                 raise SubmissionError(f"seeds: holds weights already on the board in {again[0]}")
         except Exception as exc:  # any failure of any archive rejects that archive only
-            rejected.append(f"{path.name}: {_one_line(exc)}")
+            rejected.append(f"{path.name}: {one_line(exc)}")
             continue
         weights.update({h: path.name for h in result.submission["files"].values()})
         entries += _entries(path, result, robustness)

@@ -39,7 +39,8 @@ from bipedbench.agents.common import Batch, policy_batch
 from bipedbench.agents.seed_stack import SeedStack
 from bipedbench.training.checkpoint import CsvLog
 from bipedbench.training.config import RunConfig
-from bipedbench.training.loop import UPDATE_CHUNK, Played, Trainer, _progress_bar
+from bipedbench.training.loop import UPDATE_CHUNK, Played, Trainer
+from bipedbench.training.progress import progress_bar
 
 ROUND_COLUMNS = ["iterations", "seeds", "updates", "waste", "seconds", "wall_time"]
 
@@ -214,15 +215,14 @@ class BatchedTrainer:
         t0 = time.perf_counter() - max(t.state.elapsed for t in self.trainers)
         steps = self.config.train.steps
         for trainer in self.trainers:
-            trainer._t0 = t0  # wall time: of this process, which trains every seed
-            trainer._log_lines = not progress
-            trainer._bar = lambda step, last_eval: None
+            # wall time: of this process, which trains every seed; no bar of its own
+            trainer.begin(t0=t0, log_lines=not progress)
         n = len(self.trainers)
         work: list[_Work | None] = [None] * n
         self._window = _Window(n)
         total, done = steps * n, sum(t.state.step for t in self.trainers)
         start = self.config.train.start_steps * n  # all seeds' random steps
-        with _progress_bar(progress, total, done, start) as bar:
+        with progress_bar(progress, total, done, start) as bar:
             while True:
                 for k in range(n):
                     if work[k] is None:
@@ -249,19 +249,19 @@ class BatchedTrainer:
                     bar(sum(t.state.step for t in self.trainers), mean)
         self._window.flush(self.round_log, self.trainers[0])
         for trainer in self.trainers:
-            trainer._finish()
+            trainer.finish()
 
     def _next_work(self, k: int) -> _Work | None:
         """Plays seed k's episodes until one earns updates; ``None`` once its budget is spent."""
         trainer = self.trainers[k]
         steps = self.config.train.steps
         while trainer.state.step < steps:
-            played = trainer._play()
+            played = trainer.play_episode()
             if not played.done:
                 return None  # the budget ran out inside the episode: no updates (as alone)
-            count = trainer._pending_updates(played)
+            count = trainer.updates_earned(played)
             if count == 0:
-                trainer._close(played, 0, {})
+                trainer.close_episode(played, 0, {})
                 continue
             return self._prepare(k, played, count)
         return None
@@ -322,7 +322,7 @@ class BatchedTrainer:
             update(0)
 
     def _close(self, k: int, work: _Work) -> None:
-        self.trainers[k]._close(work.played, work.count, work.metrics(k))
+        self.trainers[k].close_episode(work.played, work.count, work.metrics(k))
 
 
 @dataclass
@@ -384,7 +384,7 @@ class _Window:
                 "updates": self.updates,
                 "waste": 1.0 - self.updates / (self.n * window),
                 "seconds": time.perf_counter() - self.t0,
-                "wall_time": trainer._wall_time(),
+                "wall_time": trainer.wall_time(),
             }
         )
         self.rows += 1

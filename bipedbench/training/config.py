@@ -14,7 +14,9 @@ import itertools
 import textwrap
 import types
 import typing
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, TypeVar
 
 C = TypeVar("C")
@@ -162,6 +164,21 @@ class RunConfig:
                 f"got {self.matmul_precision!r}"
             )
 
+    def with_fields(self, overrides: Mapping[str, Any]) -> RunConfig:
+        """A copy with ``overrides`` set by dotted path, e.g. ``{"train.eval_every": 500,
+        "env.version": "v1", "agent_config.hidden_sizes": "32,32", "reward": "paper"}``;
+        values may be strings (converted by field type). Unknown paths raise
+        :class:`ConfigError`; agent fields are checked when the agent is built."""
+        data = self.to_dict()
+        for path, value in overrides.items():
+            section, _, name = path.rpartition(".")
+            target = data.get(section) if section else data
+            known = isinstance(target, dict) and (section == "agent_config" or name in target)
+            if not known or section not in ("", "train", "env", "agent_config"):
+                raise ConfigError(f"unknown run config field {path!r}")
+            target[name] = value
+        return RunConfig.from_dict(data)
+
     @classmethod
     def from_dict(cls, data: Any) -> RunConfig:
         if not isinstance(data, dict):
@@ -291,3 +308,60 @@ def field_docs(cls: type) -> dict[str, str]:
         ):
             docs[node.target.id] = " ".join(after.value.value.split())
     return docs
+
+
+def read_config_file(path: Path) -> RunConfig:
+    """A :class:`RunConfig` from a JSON file: a bare run config (``RunConfig.to_dict()``) or
+    a run directory's ``config.json`` (its ``run`` section)."""
+    import json
+
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ConfigError(f"{path}: not a readable JSON run config ({exc})") from None
+    if isinstance(data, dict) and "run" in data:
+        data = data["run"]
+    try:
+        return RunConfig.from_dict(data)
+    except ConfigError as exc:
+        raise ConfigError(f"{path}: {exc}") from None
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``5`` → 0…4; ``0,3,7``; ``2-4`` → 2, 3, 4; combinations ``0-2,7``."""
+    text = text.strip()
+    if text.isdigit():
+        if int(text) == 0:
+            raise ConfigError("--seeds 0: a bare N means seeds 0…N−1; for seed 0 alone give 0-0")
+        return list(range(int(text)))
+    seeds: list[int] = []
+    try:
+        for part in text.split(","):
+            lo, dash, hi = part.strip().partition("-")
+            seeds += list(range(int(lo), int(hi) + 1)) if dash else [int(lo)]
+    except ValueError:
+        raise ConfigError(f"--seeds takes N, a list 0,3,7 or a range 0-4, got {text!r}") from None
+    if len(set(seeds)) != len(seeds) or not seeds:
+        raise ConfigError(f"--seeds {text!r}: empty or repeated seeds")
+    return seeds
+
+
+def parse_env_kwargs(text: str | None) -> dict[str, Any]:
+    """``KEY=VALUE[,KEY=VALUE…]`` → a dict; values that read as JSON (numbers, true/false,
+    null) become those, anything else stays a string."""
+    import json
+
+    out: dict[str, Any] = {}
+    for item in (text or "").split(","):
+        if not item.strip():
+            continue
+        key, eq, value = item.partition("=")
+        if not eq or not key.strip():
+            raise ConfigError(
+                f"--env-kwargs takes KEY=VALUE pairs separated by commas, got {item!r}"
+            )
+        try:
+            out[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key.strip()] = value.strip()
+    return out

@@ -196,3 +196,52 @@ def board_return(run_dir, episodes: int = BOARD_EPISODES) -> dict:
            "walks": result.walks_fraction, "mean_length": result.mean_length}  # fmt: skip
     path.write_text(json.dumps(out, indent=1) + "\n")
     return out
+
+
+def evaluate_run(
+    run_dir,
+    backend: str | None = None,
+    robot: str | None = None,
+    env: str | None = None,
+    episodes: int = 10,
+    policy: str = "best",
+    seed: int | None = None,
+    device: str = "auto",
+) -> tuple[dict, EvalResult, list[str]]:
+    """``bipedbench eval``: a run's ``best`` or ``last`` policy on ``episodes`` deterministic
+    episodes of its own env or another (:func:`~bipedbench.training.runs.retarget_env`),
+    reset with ``seed`` (default: the run's). Returns the JSON summary, the result and the
+    notes on a changed env."""
+    from pathlib import Path
+
+    from bipedbench.training.config import ConfigError
+    from bipedbench.training.environment import gym_id, make_env
+    from bipedbench.training.runs import read_run_config, restore_agent, retarget_env
+
+    if episodes <= 0:
+        raise ConfigError(f"--episodes must be positive, got {episodes}")
+    run_dir = Path(run_dir)
+    config = read_run_config(run_dir)
+    env_config, notes = retarget_env(config.env, backend, robot, env)
+    environment = make_env(env_config)
+    try:
+        agent, step = restore_agent(run_dir, environment, policy, device)
+        result = evaluate(agent, environment, episodes, config.train.seed if seed is None else seed)
+    finally:
+        environment.close()
+    summary = {
+        "run_dir": str(run_dir),
+        "env": gym_id(env_config),
+        "policy": policy,
+        "policy_step": step,
+        "episodes": episodes,
+        "mean_return": result.mean_return,
+        "std_return": result.std_return,
+        "mean_length": result.mean_length,
+        "returns": result.returns.tolist(),
+        "walks": None if result.verdicts is None else [v.walks for v in result.verdicts],
+        "displacement": (
+            None if result.verdicts is None else [v.displacement for v in result.verdicts]
+        ),
+    }
+    return summary, result, notes

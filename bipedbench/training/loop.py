@@ -15,38 +15,24 @@ there the environment is about to be reset from its own seed, so no simulator st
 from __future__ import annotations
 
 import contextlib
-import importlib.metadata
 import importlib.util
 import math
-import platform
-import subprocess
 import sys
 import time
 import warnings
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 import torch
 
 from bipedbench.agents import get_agent
-from bipedbench.agents.common import Batch, policy_batch
+from bipedbench.agents.common import Batch
 from bipedbench.agents.contract import check_agent, check_update_result
-from bipedbench.analysis.q_error import (
-    QErrorConfig,
-    StateReservoir,
-    StoredState,
-    last_window_mean_abs,
-    normalised_error,
-    pack_states,
-    true_q_lockstep,
-    unpack_states,
-)
 from bipedbench.analysis.walking import criteria_for_env
-from bipedbench.rewards.spec import parse_reward_spec
+from bipedbench.rewards.spec import make_shaper, parse_reward_spec
 from bipedbench.training.buffer import ReplayBuffer
 from bipedbench.training.checkpoint import (
     CheckpointError,
@@ -67,7 +53,9 @@ from bipedbench.training.environment import (
     resolve_version,
 )
 from bipedbench.training.evaluation import evaluate
-from bipedbench.training.rewards import make_reward_shaper
+from bipedbench.training.progress import LearningEta, progress_bar
+from bipedbench.training.provenance import environment_info
+from bipedbench.training.q_error_probe import QErrorProbe, q_error_problems
 from bipedbench.training.runs import (  # noqa: F401  (read_run_config: this module's API too)
     RunDirError,
     load_policy,
@@ -96,15 +84,6 @@ EVAL_COLUMNS = [
     "mean_right_heel_strikes",
     "wall_time",
 ]
-Q_ERROR_COLUMNS = [
-    "step",
-    "estimated_q",
-    "true_q",
-    "estimated_q_states",
-    "normalised_error",
-    "states",
-    "seconds",
-]
 TRAIN_COLUMNS = [
     "step",
     "episode",
@@ -119,31 +98,6 @@ TRAIN_COLUMNS = [
     "threads",
     "wall_time",
 ]
-
-
-def environment_info() -> dict[str, Any]:
-    """Package versions and the git commit of the source tree (if it is a git checkout)."""
-    versions = {"python": platform.python_version()}
-    for dist in ("bipedbench", "torch", "numpy", "gymnasium", "mujoco", "pybullet"):
-        with contextlib.suppress(importlib.metadata.PackageNotFoundError):
-            versions[dist] = importlib.metadata.version(dist)
-    commit: str | None = None
-    with contextlib.suppress(OSError, subprocess.SubprocessError):
-        here = Path(__file__).resolve().parent
-        out = subprocess.run(
-            ["git", "-C", str(here), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
-        )
-        if out.returncode == 0:
-            commit = out.stdout.strip()
-            dirty = subprocess.run(
-                ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
-                capture_output=True,
-                text=True,
-                timeout=5,
-            )
-            if dirty.stdout.strip():
-                commit += "-dirty"
-    return {"versions": versions, "git_commit": commit}
 
 
 @dataclass
@@ -206,10 +160,12 @@ class Trainer:
             matmul_precision=config.matmul_precision,
             flush_denormal=config.flush_denormal,
         )
-        self.shaper = make_reward_shaper(self.config.reward)
+        # The reward spec, parsed once: the shaper, the gait check and --q-error's offset.
+        self.reward_spec = parse_reward_spec(self.config.reward)
+        self.shaper = make_shaper(self.reward_spec)
         self.env = make_env(env)
         self.eval_env = make_env(env)
-        if parse_reward_spec(self.config.reward).has_gait_terms:
+        if self.reward_spec.has_gait_terms:
             _, info = self.env.reset(seed=train.seed)
             missing = [k for k in ("foot_contacts", "joint_angles") if k not in info]
             if missing:
@@ -243,15 +199,23 @@ class Trainer:
         self._update_checked = False
         self.buffer = ReplayBuffer(train.buffer_size, self.obs_dim, self.act_dim, self.agent.window)
         self.rng = np.random.default_rng(train.seed)
-        self.reservoir: StateReservoir | None = None
+        self.q_probe: QErrorProbe | None = None
         if train.q_error:
-            self._check_q_error()
-            # Own generators: measuring must not change the run's random streams.
-            self.reservoir = StateReservoir(
-                train.q_error_states, np.random.default_rng([train.seed, 2])
+            problems = q_error_problems(
+                self.env, self.agent, gym_id(env), config.agent, self.config.reward,
+                self.reward_spec.has_gait_terms,
+            )  # fmt: skip
+            if problems:
+                raise ConfigError("--q-error: " + "; ".join(problems))
+            self.q_probe = QErrorProbe(
+                train,
+                self.env,
+                lambda: make_env(self.config.env),
+                getattr(self.agent_config, "gamma", 0.99),
+                self.reward_spec.offset,
+                self.scale,
+                self.device,
             )
-            self.q_rng = np.random.default_rng([train.seed, 3])
-        self._q_env_pool: list[gym.Env] = []
         self.state = LoopState()
         self.run_dir: Path | None = None
         # A seed of a batched run (training/batched.py) draws its updates' noise from its
@@ -259,22 +223,6 @@ class Trainer:
         self.update_generator: torch.Generator | None = None
         self.log_prefix = ""
         self._eta: LearningEta | None = None  # set by run()
-
-    def _check_q_error(self) -> None:
-        problems = []
-        if not hasattr(self.env.unwrapped, "snapshot"):
-            problems.append(
-                f"{gym_id(self.config.env)} cannot restore states (bipedbench envs can)"
-            )
-        if not hasattr(self.agent, "q_estimate"):
-            problems.append(f"agent {self.config.agent} has no q_estimate")
-        if parse_reward_spec(self.config.reward).has_gait_terms:
-            problems.append(
-                f"--reward {self.config.reward} has gait terms, which a restored state cannot "
-                "replay (the paper measures on paper_rd: r^d − 0.5)"
-            )
-        if problems:
-            raise ConfigError("--q-error: " + "; ".join(problems))
 
     # --- run directory ----------------------------------------------------------------
     def start(self, run_dir: Path) -> None:
@@ -323,8 +271,8 @@ class Trainer:
                 str(self.run_dir / "tensorboard"),
                 purge_step=self.state.step + 1 if self.state.step else None,
             )
-        if self.reservoir is not None:
-            self.q_log = CsvLog(self.run_dir / "q_error.csv", Q_ERROR_COLUMNS)
+        if self.q_probe is not None:
+            self.q_probe.open_log(self.run_dir)
 
     def finished(self, run_dir: Path) -> bool:
         """Whether ``run_dir`` already completed at least this config's number of steps."""
@@ -356,11 +304,12 @@ class Trainer:
         self._open_logs()
         self.eval_log.truncate_after(self.state.step)
         self.train_log.truncate_after(self.state.step)
-        if self.reservoir is not None:
-            self.q_log.truncate_after(self.state.step)
+        if self.q_probe is not None:
+            assert self.q_probe.log is not None
+            self.q_probe.log.truncate_after(self.state.step)
             if "q_error_reservoir" in tensors:
                 try:
-                    self._load_reservoir(tensors["q_error_reservoir"], meta["q_error_rngs"])
+                    self.q_probe.load(tensors["q_error_reservoir"], meta["q_error_rngs"])
                 except (KeyError, ValueError, TypeError, IndexError, AttributeError) as exc:
                     raise CheckpointError(
                         f"{run_dir}: the checkpoint's --q-error states cannot be restored: {exc}"
@@ -372,14 +321,6 @@ class Trainer:
                     "transitions after it only",
                     stacklevel=2,
                 )
-
-    def _load_reservoir(self, saved: dict[str, Any], rngs: list[dict[str, Any]]) -> None:
-        """The ``--q-error`` states of a checkpoint, restorable into this run's env."""
-        items = unpack_states(self.env.unwrapped, saved["states"])
-        self.reservoir.items = items
-        self.reservoir.seen = int(saved["seen"])
-        self.reservoir.rng.bit_generator.state = rngs[0]
-        self.q_rng.bit_generator.state = rngs[1]
 
     def _save_checkpoint(self) -> None:
         assert self.run_dir is not None
@@ -400,16 +341,9 @@ class Trainer:
             "numpy_rng": self.rng.bit_generator.state,
             "loop": asdict(self.state),
         }
-        env = self.env.unwrapped
-        if self.reservoir is not None and hasattr(env, "snapshot_to_arrays"):
-            tensors["q_error_reservoir"] = {
-                "seen": self.reservoir.seen,
-                "states": pack_states(env, self.reservoir.items),
-            }
-            meta["q_error_rngs"] = [
-                self.reservoir.rng.bit_generator.state,
-                self.q_rng.bit_generator.state,
-            ]
+        probe_state = None if self.q_probe is None else self.q_probe.state()
+        if probe_state is not None:
+            tensors["q_error_reservoir"], meta["q_error_rngs"] = probe_state
         save_checkpoint(self.run_dir, self.state.step, tensors, meta)
         if self.tensorboard is not None:
             self.tensorboard.flush()
@@ -419,19 +353,38 @@ class Trainer:
         """Trains until ``train.steps``; returns the rows of ``evaluations.csv``."""
         if self.run_dir is None:
             raise RuntimeError("call start(run_dir) or resume(run_dir) before run()")
-        self._t0 = time.perf_counter() - self.state.elapsed
         # Without a live bar (disabled, or output to a file), one line per evaluation.
         progress = progress and sys.stdout.isatty()
-        self._log_lines = not progress
         steps, start = self.config.train.steps, self.config.train.start_steps
-        self._eta = LearningEta(steps, self.state.step, start)
-        with _progress_bar(progress, steps, self.state.step, start) as bar:
-            self._bar = bar
+        with progress_bar(progress, steps, self.state.step, start) as bar:
+            self.begin(
+                log_lines=not progress, bar=bar, eta=LearningEta(steps, self.state.step, start)
+            )
             while self.state.step < self.config.train.steps:
-                self._episode()
-        return self._finish()
+                played = self.play_episode()
+                if played.done:
+                    updates = self.updates_earned(played)
+                    metrics = self._train(updates) if updates else {}
+                    self.close_episode(played, updates, metrics)
+        return self.finish()
 
-    def _finish(self) -> list[dict[str, str]]:
+    # --- the episode protocol: run() drives it, and so does training/batched.py ----------
+    def begin(
+        self,
+        t0: float | None = None,
+        log_lines: bool = True,
+        bar: Callable[[int, float | None], None] | None = None,
+        eta: LearningEta | None = None,
+    ) -> None:
+        """Before the first :meth:`play_episode`: the wall clock (``t0``, a
+        ``time.perf_counter()`` value; default: now minus the time already trained), a line
+        per evaluation or not, the progress ``bar(step, last_eval)`` and the time left."""
+        self._t0 = time.perf_counter() - self.state.elapsed if t0 is None else t0
+        self._log_lines = log_lines
+        self._bar = bar or (lambda step, last_eval: None)
+        self._eta = eta
+
+    def finish(self) -> list[dict[str, str]]:
         """The final checkpoint (if the budget ended inside an episode) and summary.json."""
         st = self.state
         if st.last_checkpoint < st.step:
@@ -439,7 +392,7 @@ class Trainer:
             # last` is the final policy and `--resume --steps` can extend the run (a
             # resumed run starts a new episode; this one counts as ended).
             st.episode += 1
-            st.last_checkpoint, st.elapsed = st.step, self._wall_time()
+            st.last_checkpoint, st.elapsed = st.step, self.wall_time()
             self._save_checkpoint()
         summary = {
             "steps": st.step,
@@ -447,36 +400,22 @@ class Trainer:
             "best_step": st.best_step,
             "best_walks": st.best_walks,
         }
-        if self.reservoir is not None:
-            rows = [r for r in self.q_log.rows() if r.get("normalised_error")]
-            summary["q_error_last_50k"] = last_window_mean_abs(
-                np.array([int(r["step"]) for r in rows]),
-                np.array([float(r["normalised_error"]) for r in rows]),
-                st.step,
-                QErrorConfig().window_steps,
-            )
-        write_json(self.run_dir / "summary.json", {**summary, "wall_time": self._wall_time()})
+        if self.q_probe is not None:
+            summary["q_error_last_50k"] = self.q_probe.summary(st.step)
+        write_json(self.run_dir / "summary.json", {**summary, "wall_time": self.wall_time()})
         if self.tensorboard is not None:
             self.tensorboard.close()
-        for env in self._q_env_pool:
-            env.close()
-        self._q_env_pool = []
+        if self.q_probe is not None:
+            self.q_probe.close()
         return self.eval_log.rows()
 
-    def _wall_time(self) -> float:
+    def wall_time(self) -> float:
+        """Seconds this run has trained, across resumes."""
         return time.perf_counter() - self._t0
 
-    def _episode(self) -> None:
-        """One episode with the frozen policy, then its updates (the paper's protocol)."""
-        played = self._play()
-        if played.done:
-            updates = self._pending_updates(played)
-            metrics = self._train(updates) if updates else {}
-            self._close(played, updates, metrics)
-
-    def _play(self) -> Played:
+    def play_episode(self) -> Played:
         """Acts until the episode ends or the budget is spent. The hooks of the episode's
-        last step (evaluation, Q measurement, checkpoint) wait for :meth:`_close`, which
+        last step (evaluation, Q measurement, checkpoint) wait for :meth:`close_episode`, which
         runs after the episode's updates."""
         cfg, st, buffer = self.config.train, self.state, self.buffer
         obs, _ = self.env.reset(seed=episode_seed(cfg.seed, TRAIN_STREAM, st.episode))
@@ -491,9 +430,8 @@ class Trainer:
             else:
                 noise = self.rng.normal(0.0, cfg.expl_noise, self.act_dim)
                 action = np.clip(self.agent.act(window.value) + noise, -1.0, 1.0)
-            if self.reservoir is not None and (slot := self.reservoir.offer()) is not None:
-                snapshot = self.env.unwrapped.snapshot()
-                self.reservoir.put(slot, StoredState(snapshot, action.copy(), window.value.copy()))
+            if self.q_probe is not None:
+                self.q_probe.offer(action, window.value)
             next_obs, env_reward, terminated, truncated, info = self.env.step(self.scale(action))
             shaped = self.shaper.step(float(env_reward), info)
             terminated = bool(terminated) or shaped.terminate
@@ -512,21 +450,21 @@ class Trainer:
             self._after_step()
         return played
 
-    def _pending_updates(self, played: Played) -> int:
+    def updates_earned(self, played: Played) -> int:
         """Updates the ended episode earns: its length, once ``start_steps`` are done."""
         cfg = self.config.train
         if self.state.step >= cfg.start_steps and len(self.buffer) >= cfg.batch_size:
             return len(played.ids)
         return 0
 
-    def _close(self, played: Played, updates: int, metrics: Mapping[str, float]) -> None:
+    def close_episode(self, played: Played, updates: int, metrics: Mapping[str, float]) -> None:
         """After the episode's updates: its train.csv row, then the last step's hooks."""
         self._end_episode(len(played.ids), played.totals, played.t_start, updates, metrics)
         self._after_step()
         cfg, st = self.config.train, self.state
         if st.step - st.last_checkpoint >= cfg.checkpoint_every or st.step == cfg.steps:
             st.last_checkpoint = st.step
-            st.elapsed = self._wall_time()
+            st.elapsed = self.wall_time()
             self._save_checkpoint()
 
     def _after_step(self) -> None:
@@ -535,8 +473,8 @@ class Trainer:
             self._eta.update(st.step)
         if st.step % cfg.eval_every == 0 or st.step == cfg.steps:
             self._evaluate()
-        if self.reservoir is not None and st.step % (cfg.q_error_every // 10 or 1) == 0:
-            self._measure_q(true=st.step % cfg.q_error_every == 0)
+        if self.q_probe is not None:
+            self.q_probe.after_step(st.step, self.buffer, cfg.batch_size, self.agent)
         if st.step % 200 == 0:
             self._bar(st.step, st.last_eval)
 
@@ -571,7 +509,7 @@ class Trainer:
                 # acting and training together: the rate a whole run progresses at
                 "steps_per_s": length / max(time.perf_counter() - t_start, 1e-9),
                 "threads": torch.get_num_threads(),
-                "wall_time": self._wall_time(),
+                "wall_time": self.wall_time(),
             },
         )
 
@@ -615,59 +553,6 @@ class Trainer:
                     update(j)
         return {key: float((sums[key] / counts[key]).item()) for key in sums}
 
-    def _measure_q(self, true: bool) -> None:
-        """One row of q_error.csv: the estimate over buffer pairs, and with ``true`` the
-        true Q of the reservoir's states (the training env is put back as it was)."""
-        cfg, st = self.config.train, self.state
-        if len(self.buffer) < cfg.batch_size:
-            return
-        t0 = time.perf_counter()
-        arrays = self.buffer.sample(
-            min(QErrorConfig().estimate_pairs, len(self.buffer)), self.q_rng
-        )
-        estimate = self._q_estimate(arrays["obs"], arrays["action"])
-        row: dict[str, Any] = {"step": st.step, "estimated_q": estimate}
-        states = self.reservoir.states() if true else []
-        if states:
-            env = self.env.unwrapped
-            current = env.snapshot()
-            offset = parse_reward_spec(self.config.reward).offset
-            gamma = getattr(self.agent_config, "gamma", 0.99)
-            trues = true_q_lockstep(
-                self._q_envs(),
-                env,
-                states,
-                policy_batch(self.agent),
-                gamma,
-                cfg.q_error_horizon,
-                offset,
-                self.scale,
-            )
-            env.restore(current)
-            on_states = self._q_estimate(
-                np.stack([s.window for s in states]), np.stack([s.action for s in states])
-            )
-            mean_true = float(np.mean(trues))
-            row |= {
-                "true_q": mean_true,
-                "estimated_q_states": on_states,
-                "normalised_error": normalised_error(on_states, mean_true),
-                "states": len(states),
-            }
-        row["seconds"] = time.perf_counter() - t0
-        self.q_log.append(row)
-
-    def _q_envs(self) -> list[Any]:
-        """The training env and ``q_error_envs − 1`` more of its kind for the true-Q
-        rollouts, made on first use."""
-        extra = self.config.train.q_error_envs - 1 - len(self._q_env_pool)
-        self._q_env_pool += [make_env(self.config.env) for _ in range(max(extra, 0))]
-        return [self.env.unwrapped] + [e.unwrapped for e in self._q_env_pool]
-
-    def _q_estimate(self, obs: np.ndarray, action: np.ndarray) -> float:
-        to = lambda a: torch.from_numpy(np.ascontiguousarray(a, np.float32)).to(self.device)  # noqa: E731
-        return float(self.agent.q_estimate(to(obs), to(action)).mean().item())
-
     def _evaluate(self) -> None:
         cfg, st = self.config.train, self.state
         result = evaluate(self.agent, self.eval_env, cfg.eval_episodes, cfg.seed)
@@ -685,7 +570,7 @@ class Trainer:
                 "walks": _blank_nan(result.walks_fraction),
                 "mean_displacement": _blank_nan(result.mean_displacement),
                 "mean_right_heel_strikes": _blank_nan(result.mean_right_heel_strikes),
-                "wall_time": self._wall_time(),
+                "wall_time": self.wall_time(),
             },
         )
         st.last_eval = result.mean_return
@@ -704,7 +589,7 @@ class Trainer:
                 f"{self.log_prefix}step {st.step:,}/{cfg.steps:,}: return "
                 f"{result.mean_return:.1f} ± "
                 f"{result.std_return:.1f}, length {result.mean_length:.0f}{walks}; best "
-                f"{st.best_return:.1f} at step {st.best_step:,}; {self._wall_time() / 60:.1f} min"
+                f"{st.best_return:.1f} at step {st.best_step:,}; {self.wall_time() / 60:.1f} min"
                 + self._eta_text(),
                 flush=True,
             )
@@ -753,77 +638,3 @@ def _add_terms(
 
 def _blank_nan(value: float) -> float | str:
     return "" if math.isnan(value) else value
-
-
-class LearningEta:
-    """Time left, from the rate since learning started (the random-action steps before it
-    run several times faster than learning ones, so their rate would promise too soon)."""
-
-    def __init__(self, total: int, done: int, start_steps: int, now: float | None = None) -> None:
-        self.total, self.start_steps = total, start_steps
-        self.t0: float | None = None
-        self.step0 = 0
-        self.update(done, now)
-
-    def update(self, step: int, now: float | None = None) -> None:
-        if self.t0 is None and step >= self.start_steps:
-            self.t0, self.step0 = (time.perf_counter() if now is None else now), step
-
-    def seconds_left(self, step: int, now: float | None = None) -> float | None:
-        """``None`` until some learning steps were timed."""
-        now = time.perf_counter() if now is None else now
-        if self.t0 is None or step <= self.step0 or now <= self.t0:
-            return None
-        rate = (step - self.step0) / (now - self.t0)
-        return (self.total - step) / rate
-
-
-@contextlib.contextmanager
-def _progress_bar(enabled: bool, total: int, done: int, start_steps: int = 0) -> Iterator[Any]:
-    """Yields ``update(step, last_eval)``; a rich bar with steps/s, the time left (from the
-    learning rate: :class:`LearningEta`) and the last evaluation."""
-    if not enabled:
-        yield lambda step, last_eval: None
-        return
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        ProgressColumn,
-        TextColumn,
-    )
-    from rich.text import Text
-
-    eta = LearningEta(total, done, start_steps)
-
-    class RateColumn(ProgressColumn):
-        def render(self, task: Any) -> Text:
-            speed = task.speed
-            return Text(f"{speed:,.0f} steps/s" if speed else "… steps/s")
-
-    class LearningTimeLeft(ProgressColumn):
-        def render(self, task: Any) -> Text:
-            left = eta.seconds_left(int(task.completed))
-            if left is None:
-                return Text("ETA once learning starts" if task.completed < start_steps else "ETA …")
-            minutes, secs = divmod(int(left), 60)
-            hours, minutes = divmod(minutes, 60)
-            return Text(f"ETA {hours}:{minutes:02d}:{secs:02d}")
-
-    columns = (
-        TextColumn("training"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        RateColumn(),
-        LearningTimeLeft(),
-        TextColumn("last eval: {task.fields[last_eval]}"),
-    )
-    with Progress(*columns, transient=False) as bar:
-        task = bar.add_task("train", total=total, completed=done, last_eval="—")
-
-        def update(step: int, last_eval: float | None) -> None:
-            eta.update(step)
-            text = "—" if last_eval is None or math.isnan(last_eval) else f"{last_eval:.1f}"
-            bar.update(task, completed=step, last_eval=text)
-
-        yield update

@@ -173,3 +173,36 @@ def restore_agent(
             f"(obs {obs_dim}, act {act_dim}): {exc}"
         ) from None
     return agent, step
+
+
+def retarget_env(
+    trained: EnvConfig,
+    backend: str | None = None,
+    robot: str | None = None,
+    env: str | None = None,
+) -> tuple[EnvConfig, list[str]]:
+    """The env to run a trained policy on: the run's own (``trained``), or another backend
+    or robot with the same version and env kwargs, or any Gymnasium id ``env``. Returns it
+    with notes for the user where it differs from the run's. A run trained on ``--env``
+    needs a ``robot`` to move to a bipedbench robot."""
+    if env is not None:
+        return EnvConfig(None, None, env), []
+    if backend is None and robot is None:
+        return trained, []
+    if trained.env:
+        if robot is None:
+            raise ConfigError(f"the run was trained on --env {trained.env}; give --robot")
+        return EnvConfig(backend or "pybullet", robot, None), []
+    notes = [
+        f"note: the run trained on {name} {getattr(trained, name)}; running on {told}"
+        for name, told in (("robot", robot), ("backend", backend))
+        if told is not None and told != getattr(trained, name)
+    ]
+    moved = EnvConfig(
+        backend or trained.backend,
+        robot or trained.robot,
+        None,
+        version=trained.version,
+        env_kwargs=dict(trained.env_kwargs),
+    )
+    return moved, notes
