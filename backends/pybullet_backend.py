@@ -40,7 +40,7 @@ import tempfile
 import weakref
 from dataclasses import dataclass
 from pathlib import Path
-from typing import ClassVar
+from typing import Any, ClassVar
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -804,6 +804,42 @@ class PyBulletBackend:
             # saveState lives inside one physics server; it means nothing in another.
             raise ValueError("a PyBullet snapshot can only be restored into the env that took it")
         return snapshot.data
+
+    # --- the simulation, for tests and tools that measure it directly -----------------------
+    @property
+    def client(self) -> Any:
+        """The PyBullet client of this backend's own server (``client.getLinkState(...)``)."""
+        return self._p
+
+    @property
+    def body_id(self) -> int:
+        """The robot's body in :attr:`client`."""
+        return self._body
+
+    @property
+    def joint_indices(self) -> list[int]:
+        """PyBullet joint indices of the robot's sagittal joints, in the description's order."""
+        return list(self._joints)
+
+    @property
+    def link_indices(self) -> dict[str, int]:
+        """Link name → PyBullet link index."""
+        return dict(self._link_index)
+
+    @property
+    def foot_links(self) -> list[int]:
+        """Link indices of the feet, in the description's order."""
+        return list(self._feet)
+
+    @property
+    def planar_joint_indices(self) -> list[int]:
+        """Joint indices of the root's planar joints (x, z, pitch)."""
+        return list(self._planar)
+
+    @property
+    def floor_id(self) -> int:
+        """The floor's body in :attr:`client`."""
+        return self._floor
 
     def close(self) -> None:
         if self._p is not None:

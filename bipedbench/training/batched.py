@@ -13,7 +13,7 @@ with nothing pending in an iteration is masked: its parameters, optimiser state 
 streams do not move. Each seed samples its minibatches from its own buffer with its own
 generator, in the chunks of a single-seed run, and draws its smoothing noise from its own
 torch generator, so seed k here is the experiment of ``bipedbench run --seed k`` up to
-float rounding (tests/test_batched.py).
+float rounding (tests/training/test_batched.py).
 
 Masked slots are the waste: ``1 − seed-updates / (N × iterations)``, logged every 1,000
 iterations in ``ROOT/batched.csv``. Seeds wait only to align their delayed actor updates

@@ -13,7 +13,7 @@ import bipedbench  # noqa: F401
 from bipedbench.analysis.walking import WalkCriteria, criteria_for, criteria_for_env, walk_verdict
 from bipedbench.rollout import make_policy
 
-RUNS = Path(__file__).resolve().parents[1] / "benchmarks" / "runs"
+RUNS = Path(__file__).resolve().parents[2] / "benchmarks" / "runs"
 
 
 def test_thresholds_scale_from_the_anchor_by_leg_length_and_duration():

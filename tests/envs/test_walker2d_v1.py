@@ -21,10 +21,10 @@ from tests.conftest import BACKEND_NAMES
 
 V1 = {b: f"bipedbench/Walker2d-{b}-v1" for b in BACKEND_NAMES}
 V2 = {b: f"bipedbench/Walker2d-{b}-v2" for b in BACKEND_NAMES}
-GOLDEN = Path(__file__).with_name("data") / "v0_golden.npz"
+GOLDEN = Path(__file__).resolve().parents[1] / "data" / "v0_golden.npz"
 #: v1 trajectories recorded before v2 existed (the same seeds and actions as GOLDEN; keys
 #: ``Walker2d-<backend>-v1[-roboschool]/obs|rew``).
-GOLDEN_V1 = Path(__file__).with_name("data") / "v1_golden.npz"
+GOLDEN_V1 = Path(__file__).resolve().parents[1] / "data" / "v1_golden.npz"
 
 
 def v1_model(joint_ranges: str = "paper"):
@@ -61,7 +61,7 @@ def test_v1_pitch_hinge_is_on_the_floor(make_env, backend):
         sim.physics.named.data.qpos["root_pitch"] = angle
         mujoco.mj_forward(sim.physics.model.ptr, sim.physics.data.ptr)
     else:
-        sim._p.resetJointState(sim._body, sim._planar[2], angle, 0.0)
+        sim.client.resetJointState(sim.body_id, sim.planar_joint_indices[2], angle, 0.0)
     state = sim.state()
     r = -HINGE[2]
     np.testing.assert_allclose(

@@ -17,7 +17,7 @@ from bipedbench.training.checkpoint import load_checkpoint
 
 SEEDS = [1, 2]
 #: Relative parameter difference ‖θ_batched − θ_alone‖ / ‖θ_alone − θ_initial‖ allowed after
-#: the first training rounds: float32 rounding that Adam amplifies (tests/test_seed_stack.py
+#: the first training rounds: float32 rounding that Adam amplifies (tests/agents/test_seed_stack.py
 #: shows the arithmetic equal to 1e-15 in float64).
 RELATIVE = 3e-2
 

@@ -19,7 +19,7 @@ from safetensors.torch import save as save_st
 from bipedbench.leaderboard.archive import MAX_TOTAL, sha256
 from bipedbench.leaderboard.build import build
 from bipedbench.leaderboard.verify import verify
-from tests.test_leaderboard import archive, rewrite, train  # noqa: F401  (the honest fixture)
+from tests.leaderboard.conftest import rewrite
 
 EPISODES = 2
 
@@ -370,7 +370,7 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_each_hostile_archive_is_rejected_in_one_line(archive, tmp_path, case):  # noqa: F811
+def test_each_hostile_archive_is_rejected_in_one_line(archive, tmp_path, case):
     make, message = CASES[case]
     bad = make(archive, tmp_path / "bad.zip")
     tracemalloc.start()
@@ -389,19 +389,19 @@ def test_each_hostile_archive_is_rejected_in_one_line(archive, tmp_path, case): 
     assert peak < 2 * MAX_TOTAL, f"{case}: {peak / 2**20:.0f} MiB"
 
 
-def test_a_seed_label_chooses_nothing(archive, tmp_path):  # noqa: F811
+def test_a_seed_label_chooses_nothing(archive, tmp_path):
     honest = verify(archive, episodes=EPISODES)
     relabelled = verify(_relabel(archive, tmp_path / "r.zip", 0, 7), episodes=EPISODES)
     assert relabelled.reevaluated[7] == honest.reevaluated[0]
     assert list(relabelled.scores) == list(honest.scores), "the same tables"
 
 
-def test_the_time_budget_stops_a_slow_measurement(archive):  # noqa: F811
+def test_the_time_budget_stops_a_slow_measurement(archive):
     with pytest.raises(ValueError, match=r"^time budget: seed 0 on bipedbench/Walker2d"):
         verify(archive, episodes=50, time_budget=0.001)
 
 
-def test_a_forged_walks_claim_is_replaced_by_the_measured_walking(archive, tmp_path):  # noqa: F811
+def test_a_forged_walks_claim_is_replaced_by_the_measured_walking(archive, tmp_path):
     subs = tmp_path / "subs"
     subs.mkdir()
     rewrite(archive, subs / "forged.zip", edit_json=lambda j: _seed(j).update(walks=1.0))
@@ -412,7 +412,7 @@ def test_a_forged_walks_claim_is_replaced_by_the_measured_walking(archive, tmp_p
     assert cells[11] == "*300*", row  # steps: claimed, in the claimed style
 
 
-def test_a_robustness_claim_without_its_grid_is_absent(archive, tmp_path):  # noqa: F811
+def test_a_robustness_claim_without_its_grid_is_absent(archive, tmp_path):
     subs = tmp_path / "subs"
     subs.mkdir()
     rewrite(archive, subs / "r.zip",
@@ -423,7 +423,7 @@ def test_a_robustness_claim_without_its_grid_is_absent(archive, tmp_path):  # no
     assert [c.strip() for c in row.strip("|").split("|")][10] == "—", row
 
 
-def test_the_board_survives_any_mix_of_archives(archive, tmp_path):  # noqa: F811
+def test_the_board_survives_any_mix_of_archives(archive, tmp_path):
     subs = tmp_path / "subs"
     subs.mkdir()
     injected = "<img src=x onerror=alert(1)>\n| forged | row |"
@@ -456,7 +456,7 @@ def test_the_board_survives_any_mix_of_archives(archive, tmp_path):  # noqa: F81
     assert "<img src=x" not in (tmp_path / "site" / "index.html").read_text()
 
 
-def test_markdown_cells_are_escaped(archive, tmp_path):  # noqa: F811
+def test_markdown_cells_are_escaped(archive, tmp_path):
     from bipedbench.leaderboard.build import _md
 
     assert _md("a | b\n<b>c</b>") == "a \\| b &lt;b&gt;c&lt;/b&gt;"

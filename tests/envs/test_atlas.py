@@ -177,7 +177,7 @@ def test_pybullet_fused_links_equal_mujoco_s_bodies(backends):
     unfused bodies combined."""
     links = backends["pybullet"].link_figures().figures
     mj = backends["mujoco"]
-    model, data = mj._model, mj._data
+    model, data = mj.physics.model.ptr, mj.physics.data.ptr
     mj.reset(np.zeros(6))
     assert len(links.bodies) == 7
     for link, held in links.bodies.items():
@@ -224,7 +224,7 @@ def test_reset_pose_stands_flat_above_the_floor(backends):
     centre of mass above the ankles (so the PD hold can balance it)."""
     sim = backends["mujoco"]
     sim.reset(np.asarray(ATLAS_TASK.reset_joint_pos))
-    model, data = sim._model, sim._data
+    model, data = sim.physics.model.ptr, sim.physics.data.ptr
     for foot in ATLAS.feet:
         body = model.body(foot).id
         rot = data.xmat[body].reshape(3, 3)
@@ -251,7 +251,7 @@ def test_fusing_the_locked_bodies_changes_no_dynamics():
     out = []
     for sim in sims:
         sim.reset(pose)
-        model, data = sim._model, sim._data
+        model, data = sim.physics.model.ptr, sim.physics.data.ptr
         mass_matrix = np.zeros((model.nv, model.nv))
         mujoco.mj_fullM(model, data, mass_matrix)
         geoms = [

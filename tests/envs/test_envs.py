@@ -263,7 +263,7 @@ def test_blown_up_pybullet_simulation_terminates_without_nan(make_env):
     env = make_env(bipedbench.env_id("walker2d", "pybullet"))
     env.reset(seed=0)
     backend = env.unwrapped.backend
-    backend._p.resetJointState(backend._body, backend._joints[0], 0.0, float("nan"))
+    backend.client.resetJointState(backend.body_id, backend.joint_indices[0], 0.0, float("nan"))
     obs, reward, term, _trunc, info = env.step(np.zeros(6))
     assert term and info["sim_unstable"]
     assert np.isfinite(obs).all() and reward == -1.0
@@ -315,8 +315,8 @@ def test_friction_is_the_description_s_on_both_simulators(backend):
             foot = m.geom_friction[m.name2id("right_foot_geom0", "geom")][0]
             combined = max(floor, foot)  # MuJoCo takes the larger of the two
         else:
-            floor = sim._p.getDynamicsInfo(sim._floor, -1)[1]
-            foot = sim._p.getDynamicsInfo(sim._body, sim._feet[0])[1]
+            floor = sim.client.getDynamicsInfo(sim.floor_id, -1)[1]
+            foot = sim.client.getDynamicsInfo(sim.body_id, sim.foot_links[0])[1]
             combined = floor * foot  # PyBullet multiplies them
         assert combined == pytest.approx(wanted, rel=1e-6), (version, floor, foot)
         env.close()

@@ -65,8 +65,8 @@ def test_friction_motor_and_damping_scales_read_back(backend):
         foot = m.geom_friction[m.name2id("right_foot_geom0", "geom")][0]
         assert max(floor, foot) == pytest.approx(0.32)
     else:
-        floor = sim._p.getDynamicsInfo(sim._floor, -1)[1]
-        foot = sim._p.getDynamicsInfo(sim._body, sim._feet[0])[1]
+        floor = sim.client.getDynamicsInfo(sim.floor_id, -1)[1]
+        foot = sim.client.getDynamicsInfo(sim.body_id, sim.foot_links[0])[1]
         assert floor * foot == pytest.approx(0.32, rel=1e-6)
     env.reset(seed=0)
     env.step(np.ones(6))
@@ -81,7 +81,7 @@ def test_friction_motor_and_damping_scales_read_back(backend):
         assert m.dof_damping[m.jnt_dofadr[m.name2id("right_knee", "joint")]] == pytest.approx(0.3)
     else:
         b = v0.unwrapped.backend
-        assert b._p.getJointInfo(b._body, b._joints[1])[6] == pytest.approx(0.3)
+        assert b.client.getJointInfo(b.body_id, b.joint_indices[1])[6] == pytest.approx(0.3)
 
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
@@ -90,7 +90,7 @@ def test_slope_tilts_gravity_by_the_angle(backend):
     if backend == "mujoco":
         g = np.array(env.backend.physics.model.opt.gravity)
     else:
-        params = env.backend._p.getPhysicsEngineParameters()
+        params = env.backend.client.getPhysicsEngineParameters()
         g = np.array([params[f"gravityAcceleration{a}"] for a in "XYZ"])
     angle = math.radians(5.0)
     np.testing.assert_allclose(g, [-9.8 * math.sin(angle), 0, -9.8 * math.cos(angle)], atol=1e-9)
@@ -129,12 +129,16 @@ def test_observation_and_action_noise_are_seeded_and_sized(backend):
 def _momentum_x(env) -> float:
     b = env.backend
     if env.backend_name == "mujoco":
-        mujoco.mj_subtreeVel(b._model, b._data)
-        return float(b._data.subtree_linvel[b._torso][0] * b._model.body_subtreemass[b._torso])
+        model, data = b.physics.model.ptr, b.physics.data.ptr
+        torso = b.physics.model.name2id(b.robot.root.name, "body")
+        mujoco.mj_subtreeVel(model, data)
+        return float(data.subtree_linvel[torso][0] * model.body_subtreemass[torso])
     total = 0.0
-    for link in b._link_index.values():
-        state = b._p.getLinkState(b._body, link, computeLinkVelocity=1, computeForwardKinematics=1)
-        total += b._p.getDynamicsInfo(b._body, link)[0] * state[6][0]
+    for link in b.link_indices.values():
+        state = b.client.getLinkState(
+            b.body_id, link, computeLinkVelocity=1, computeForwardKinematics=1
+        )
+        total += b.client.getDynamicsInfo(b.body_id, link)[0] * state[6][0]
     return total
 
 

@@ -8,13 +8,14 @@ import csv
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
 from bipedbench.cli import app
 from bipedbench.leaderboard.archive import read_archive, sha256
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 RUNS = ROOT / "benchmarks" / "runs"
 runner = CliRunner()
 
@@ -35,8 +36,15 @@ def test_a_committed_run_re_evaluates_on_v2_as_recorded(run):
     recorded = json.loads((RUNS / run / "eval_on_v2.json").read_text())
     got = _eval(RUNS / run, "--env", "bipedbench/Walker2d-pybullet-v2")
     assert got["policy_step"] == recorded["policy_step"]
-    # identical on the CPU that recorded it; another CPU's float rounding may move a step
-    assert got["mean_return"] == pytest.approx(recorded["mean_return"], rel=0.02)
+    # Identical on the CPU that recorded it. Another CPU's float rounding (GRU kernels differ
+    # by instruction set) can send a walk down another path: measured on a Zen 1 EPYC, one of
+    # ATD3_RNN's ten episodes stumbled (1277.9 instead of 2325.1), the other nine were within
+    # 1 %. So: most episodes as recorded, and the median, which one such episode cannot move.
+    close = [g == pytest.approx(r, rel=0.02) for g, r in zip(got["returns"], recorded["returns"],
+                                                             strict=True)]  # fmt: skip
+    assert sum(close) >= 0.8 * len(close), (got["returns"], recorded["returns"])
+    median = float(np.median(recorded["returns"]))
+    assert float(np.median(got["returns"])) == pytest.approx(median, rel=0.02)
 
 
 def test_the_mujoco_run_re_evaluates_to_its_best_evaluation():

@@ -2,7 +2,7 @@
 and ``evaluations.csv`` to the committed golden files (timing columns aside). Written before
 a restructuring of the trainer, so that long runs resume across it unchanged.
 
-The files were written by ``python tests/test_golden_runs.py --write`` on the CPU named in
+The files were written by ``python -m tests.training.test_golden_runs --write`` on the CPU named in
 ``tests/data/golden_runs/cpu.txt``. Another CPU may round float32 kernels differently and
 drift; there the comparison allows a relative 1e-3 on the first rows only, and says so.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-GOLDEN = Path(__file__).resolve().parent / "data" / "golden_runs"
+GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden_runs"
 AGENTS = ("td3", "atd3", "atd3_rnn")
 BACKENDS = ("mujoco", "pybullet")
 VOLATILE = {"steps_per_s", "wall_time", "threads"}

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from bipedbench.cli import app
 from bipedbench.training.evaluation import BOARD_FILE, board_return
-from tests.test_leaderboard import train
+from tests.conftest import train
 
 runner = CliRunner()
 
