@@ -13,7 +13,9 @@ Simulator settings (not robot figures): implicit-in-velocity integration
 ``"roboschool"`` and ``"roboschool-mjcf"`` settings presets are the same model: what they
 change on PyBullet (link damping, contact ERP, internal substeps, stale reads, the robot
 built by PyBullet's MJCF importer) has no MuJoCo counterpart, so a Roboschool-parity env on
-MuJoCo differs from Roboschool by the simulator alone.
+MuJoCo differs from Roboschool by the simulator alone. ``"webots"`` (Atlas v1) is the
+``"bipedbench"`` model too (its servos need nothing more here; on PyBullet it raises the
+solver's iterations).
 """
 
 from __future__ import annotations
@@ -42,14 +44,20 @@ from bipedbench.robots.description import (
     Geom,
     PDActuator,
     RobotDescription,
+    ServoActuator,
     Sphere,
     TorqueActuator,
 )
 
 FLOOR = "floor"
 #: Settings presets this backend accepts (both build the same model, see above).
-SETTINGS = ("bipedbench", "roboschool", "roboschool-mjcf")
+SETTINGS = ("bipedbench", "roboschool", "roboschool-mjcf", "webots")
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
+#: Rotational inertia of a servo's rotor, kg m²: the friction row's reaction (≤ the torque
+#: limit) changes its velocity by less than 1e-6 rad/s per physics step.
+ROTOR_INERTIA = 1e6
+#: Actuator name suffix per actuator kind (``{joint}_{suffix}``).
+_ACTUATOR_SUFFIX = {"torque": "motor", "pd": "pd"}
 
 
 def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
@@ -150,9 +158,39 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
                 forcerange=[-act.effort, act.effort],
                 forcelimited=True,
             )
+        elif isinstance(act, ServoActuator):
+            _add_servo(root, robot, act)
         else:  # pragma: no cover - the description's types are closed
             raise TypeError(f"unsupported actuator {act!r}")
     return root
+
+
+def _add_servo(root: mjcf.RootElement, robot: RobotDescription, act: ServoActuator) -> None:
+    """A Webots motor on ``act.joint``: a velocity constraint with a force bound.
+
+    Webots' ODE holds a position motor's commanded velocity as a constraint row of its
+    solver, bounded by the motor's torque. MuJoCo's constraint with a force bound is friction
+    loss, which holds a *relative* velocity at 0: here a fixed tendon couples the joint
+    (coefficient 1) to a rotor, a hinge of its own on the world (coefficient −1) whose
+    velocity the backend sets to the commanded one at every physics step, with friction
+    loss = the torque limit. The solver then holds joint velocity = command, jointly with
+    the contacts, with at most the limit, and the rotor's inertia (:data:`ROTOR_INERTIA`,
+    no geometry, nothing else attached) makes its reaction vanish. Softness: the friction
+    row's time constant is two physics steps (MuJoCo's least), so a velocity error decays
+    within ≈ 2 ms.
+    """
+    rotor = root.worldbody.add("body", name=f"{act.joint}_rotor", pos=[0.0, 0.0, -10.0])
+    rotor.add("joint", name=f"{act.joint}_rotor", type="hinge", axis=[0.0, 1.0, 0.0])
+    rotor.add("inertial", pos=[0.0, 0.0, 0.0], mass=1e-3, diaginertia=[ROTOR_INERTIA] * 3)
+    tendon = root.tendon.add(
+        "fixed",
+        name=f"{act.joint}_servo",
+        frictionloss=act.max_torque,
+        solreffriction=[2 * robot.physics_dt, 1.0],
+        solimpfriction=[0.99, 0.999, 0.001],
+    )
+    tendon.add("joint", joint=act.joint, coef=1.0)
+    tendon.add("joint", joint=f"{act.joint}_rotor", coef=-1.0)
 
 
 def _geom_attributes(geom: Geom) -> dict:
@@ -190,17 +228,27 @@ class MujocoBackend:
         joints = [m.name2id(j, "joint") for j in robot.sagittal_joints]
         self._qpos_idx = np.array([self._model.jnt_qposadr[j] for j in joints])
         self._qvel_idx = np.array([self._model.jnt_dofadr[j] for j in joints])
-        self._actuators = np.array(
-            [
-                m.name2id(
-                    f"{a.joint}_{'motor' if isinstance(a, TorqueActuator) else 'pd'}", "actuator"
-                )
-                for a in robot.actuators
-            ]
-        )
         self._is_pd = isinstance(robot.actuators[0], PDActuator)
-        if self._is_pd:
+        self._servo = isinstance(robot.actuators[0], ServoActuator)
+        self._actuators = np.array(
+            []
+            if self._servo
+            else [
+                m.name2id(f"{a.joint}_{_ACTUATOR_SUFFIX[a.kind]}", "actuator")
+                for a in robot.actuators
+            ],
+            dtype=int,
+        )
+        if self._is_pd or self._servo:
             self._target_mid, self._target_half = robot.joint_range_scale()
+        self._servo_torque = np.zeros(6)
+        if self._servo:
+            self._servo_gain = np.array([a.gain for a in robot.actuators])
+            self._servo_vmax = np.array([a.max_velocity for a in robot.actuators])
+            rotors = [m.name2id(f"{a.joint}_rotor", "joint") for a in robot.actuators]
+            self._rotor_dofs = np.array([self._model.jnt_dofadr[j] for j in rotors])
+            tendons = [m.name2id(f"{a.joint}_servo", "tendon") for a in robot.actuators]
+            self._servo_slot = {t: i for i, t in enumerate(tendons)}
         # geom id → 0 (right foot), 1 (left foot), -1 (elsewhere); floor id.
         self._floor = m.name2id(FLOOR, "geom")
         feet = [m.name2id(f, "body") for f in robot.feet]
@@ -224,6 +272,7 @@ class MujocoBackend:
 
     def reset(self, joint_pos: np.ndarray) -> BipedState:
         self._push = None
+        self._servo_torque = np.zeros(6)
         mujoco.mj_resetData(self._model, self._data)
         self._diverged = False
         self._data.qpos[self._qpos_idx] = joint_pos
@@ -231,6 +280,8 @@ class MujocoBackend:
         return self.state()
 
     def step(self, action: np.ndarray) -> BipedState:
+        if self._servo:
+            return self._step_servo(self._target_mid + action * self._target_half)
         if self._is_pd:
             self._data.ctrl[self._actuators] = self._target_mid + action * self._target_half
         else:
@@ -257,6 +308,43 @@ class MujocoBackend:
             self._diverged = True
         return self.state()
 
+    def _step_servo(self, target: np.ndarray) -> BipedState:
+        """A control step of servos: at each physics step, the rotors turn at the velocity
+        commanded from the current q, and the solver holds the joints to them
+        (:func:`_add_servo`)."""
+        m, d = self._model, self._data
+        time_before = d.time
+        push = self._push
+        self._push = None
+        for k in range(self.robot.substeps):
+            d.qvel[self._rotor_dofs] = np.clip(
+                self._servo_gain * (target - d.qpos[self._qpos_idx]),
+                -self._servo_vmax,
+                self._servo_vmax,
+            )
+            if k == 0 and push is not None:
+                d.xfrc_applied[self._torso, :3] = push / self.robot.physics_dt
+            mujoco.mj_step1(m, d)  # the velocity-dependent terms of the new rotor speeds
+            mujoco.mj_step2(m, d)
+            self._servo_torque = self._servo_torques()
+            if k == 0 and push is not None:
+                d.xfrc_applied[self._torso, :3] = 0.0
+        mujoco.mj_step1(m, d)
+        if d.time < time_before + self.robot.control_dt - 0.5 * self.robot.physics_dt:
+            self._diverged = True
+        return self.state()
+
+    def _servo_torques(self) -> np.ndarray:
+        """The torque each servo's constraint row applied to its joint in the last
+        ``mj_step2`` (the tendon's coefficient on the joint is 1)."""
+        d = self._data
+        n = d.nefc
+        rows = np.flatnonzero(d.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)
+        torque = np.zeros(6)
+        for row, tendon in zip(rows.tolist(), d.efc_id[rows].tolist(), strict=True):
+            torque[self._servo_slot[tendon]] = d.efc_force[row]
+        return torque
+
     # --- reading -----------------------------------------------------------------
 
     def state(self) -> BipedState:
@@ -271,8 +359,11 @@ class MujocoBackend:
             torso_lin_vel=self._velocity[3:].copy(),
             joint_pos=d.qpos[self._qpos_idx],
             joint_vel=d.qvel[self._qvel_idx],
-            # the actuators' generalised force at each joint (gear included), N m
-            joint_torque=d.qfrc_actuator[self._qvel_idx],
+            # the actuators' generalised force at each joint (gear included), N m; a
+            # servo's is its constraint row's force (_servo_torques)
+            joint_torque=(
+                self._servo_torque.copy() if self._servo else d.qfrc_actuator[self._qvel_idx]
+            ),
             site_pos=d.site_xpos[self._site_ids],
             diverged=self._diverged,
             **self._contacts(),
@@ -343,14 +434,19 @@ class MujocoBackend:
     # --- snapshots ---------------------------------------------------------------
 
     def snapshot(self) -> Snapshot:
-        buf = np.empty(self._state_buffer_size)
-        mujoco.mj_getState(self._model, self._data, buf, _STATE_SPEC)
+        # the simulator's state, then the servos' last torques (reported by state())
+        n = self._state_buffer_size
+        buf = np.empty(n + 6)
+        mujoco.mj_getState(self._model, self._data, buf[:n], _STATE_SPEC)
+        buf[n:] = self._servo_torque
         return Snapshot(backend=self.name, data=buf)
 
     def restore(self, snapshot: Snapshot) -> None:
         if snapshot.backend != self.name:
             raise ValueError(f"cannot restore a {snapshot.backend} snapshot into {self.name}")
-        mujoco.mj_setState(self._model, self._data, snapshot.data, _STATE_SPEC)
+        n = self._state_buffer_size
+        mujoco.mj_setState(self._model, self._data, snapshot.data[:n], _STATE_SPEC)
+        self._servo_torque = np.array(snapshot.data[n:], dtype=float)
         self._diverged = False
         # Recompute the derived fields exactly as the last step left them.
         mujoco.mj_step1(self._model, self._data)
@@ -364,10 +460,10 @@ class MujocoBackend:
     def snapshot_from_array(self, data: np.ndarray) -> Snapshot:
         """The snapshot that :meth:`snapshot_to_array` wrote (any process, same model)."""
         data = np.ascontiguousarray(data, np.uint8)
-        if data.size != 8 * self._state_buffer_size:
+        if data.size != 8 * (self._state_buffer_size + 6):
             raise ValueError(
-                f"a MuJoCo snapshot of this model has {8 * self._state_buffer_size} bytes, "
-                f"got {data.size}"
+                f"a MuJoCo snapshot of this model has {8 * (self._state_buffer_size + 6)} "
+                f"bytes, got {data.size}"
             )
         return Snapshot(backend=self.name, data=data.view(np.float64).copy())
 

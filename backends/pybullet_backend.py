@@ -55,10 +55,13 @@ from bipedbench.robots.description import (
     Geom,
     PDActuator,
     RobotDescription,
+    ServoActuator,
     Sphere,
+    TorqueActuator,
     capsule_inertial,
     fuse_locked_bodies,
     quat_from_z_to,
+    torque_limit,
 )
 
 SOLVER_ITERATIONS = 5
@@ -82,6 +85,7 @@ class PyBulletSettings:
             Roboschool's walker, else from a URDF with one link per body and its frame at
             its joint (:func:`build_urdf`).
         importer_density: the density the importer computes masses from (importer layout).
+        solver_iterations: the constraint solver's iterations per physics step.
     """
 
     link_damping: float | None = 0.0
@@ -91,6 +95,7 @@ class PyBulletSettings:
     split_friction: bool = False
     importer_layout: bool = False
     importer_density: float = 1000.0
+    solver_iterations: int = SOLVER_ITERATIONS
 
 
 _ROBOSCHOOL = PyBulletSettings(
@@ -107,6 +112,10 @@ SETTINGS: dict[str, PyBulletSettings] = {
     # Walker2d v2: as "roboschool", and the robot built by PyBullet's MJCF importer, as
     # pybullet_envs builds it (bit-identical simulations).
     "roboschool-mjcf": dataclasses.replace(_ROBOSCHOOL, importer_layout=True),
+    # Atlas v1 (servos): each servo is a velocity constraint of the solver, and with 5
+    # iterations the held standing pose creeps (the ankles drift under half their torque
+    # limit) and falls at step 906; with 20 it stands the whole episode (RESULTS, Atlas v1).
+    "webots": PyBulletSettings(solver_iterations=20),
 }
 
 
@@ -282,7 +291,7 @@ def build_mjcf_importer_layout(robot: RobotDescription, density: float) -> str:
 def _max_effort(robot: RobotDescription, joint: str) -> float:
     for act in robot.actuators:
         if act.joint == joint:
-            return act.effort if isinstance(act, PDActuator) else act.max_torque
+            return torque_limit(act)
     return 0.0
 
 
@@ -363,8 +372,10 @@ class PyBulletBackend:
         except KeyError:
             known = ", ".join(SETTINGS)
             raise ValueError(f"unknown PyBullet settings {settings!r}; known: {known}") from None
-        if config.internal_substeps and isinstance(robot.actuators[0], PDActuator):
-            raise ValueError(f"{settings!r} settings: internal substeps cannot run a PD law")
+        if config.internal_substeps and not isinstance(robot.actuators[0], TorqueActuator):
+            raise ValueError(
+                f"{settings!r} settings: internal substeps cannot run a PD or servo law"
+            )
         self.robot = robot
         self.settings = settings
         self._p = p = _Client()
@@ -378,7 +389,7 @@ class PyBulletBackend:
             step_params = {"fixedTimeStep": robot.physics_dt, "numSubSteps": 0}
         p.setPhysicsEngineParameter(
             **step_params,
-            numSolverIterations=SOLVER_ITERATIONS,
+            numSolverIterations=config.solver_iterations,
             deterministicOverlappingPairs=1,
         )
         if config.contact_erp is not None:
@@ -467,11 +478,17 @@ class PyBulletBackend:
         self._torso_offset = self._frame_offset[sim_robot.root.name]
 
         self._is_pd = isinstance(robot.actuators[0], PDActuator)
-        if self._is_pd:
+        self._servo = isinstance(robot.actuators[0], ServoActuator)
+        if self._is_pd or self._servo:
             self._target_mid, self._target_half = robot.joint_range_scale()
+        if self._is_pd:
             self._kp = np.array([a.kp for a in robot.actuators])
             self._kd = np.array([a.kd for a in robot.actuators])
             self._effort = np.array([a.effort for a in robot.actuators])
+        elif self._servo:
+            self._servo_gain = np.array([a.gain for a in robot.actuators])
+            self._servo_vmax = np.array([a.max_velocity for a in robot.actuators])
+            self._servo_forces = [a.max_torque for a in robot.actuators]
         else:
             self._max_torque = np.array([a.max_torque for a in robot.actuators])
         self._torque = np.zeros(6)
@@ -535,7 +552,29 @@ class PyBulletBackend:
 
     def step(self, action: np.ndarray) -> BipedState:
         p = self._p
-        if self._is_pd:
+        if self._servo:
+            # Webots' position motor is ODE's joint motor held at a commanded velocity:
+            # PyBullet's velocity motor is the same solver constraint, with the torque limit
+            # as its force.
+            target = self._target_mid + action * self._target_half
+            for _ in range(self.robot.substeps):
+                q, _ = self._joint_pos_vel()
+                velocity = np.clip(
+                    self._servo_gain * (target - q), -self._servo_vmax, self._servo_vmax
+                )
+                p.setJointMotorControlArray(
+                    self._body,
+                    self._joints,
+                    pybullet.VELOCITY_CONTROL,
+                    targetVelocities=velocity.tolist(),
+                    forces=self._servo_forces,
+                )
+                self._apply_push()
+                p.stepSimulation()
+            # the motor torque the solver applied over the last physics step
+            states = p.getJointStates(self._body, self._joints)
+            self._torque = np.array([s[3] for s in states])
+        elif self._is_pd:
             target = self._target_mid + action * self._target_half
             for _ in range(self.robot.substeps):
                 q, qd = self._joint_pos_vel()

@@ -23,6 +23,7 @@ from bipedbench.backends import BACKENDS, make_backend
 from bipedbench.interface import BipedState, Snapshot
 from bipedbench.perturbations import Perturbation
 from bipedbench.rewards.default import DEFAULT_TERMS
+from bipedbench.robots.description import torque_limit
 from bipedbench.robots.registry import ROBOTS
 from bipedbench.task import ACTION_DIM, OBS_CLIP, OBS_DIM, WalkTask
 
@@ -71,8 +72,9 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       control step 0.0165 s = 4 physics steps. v1 (the latest) is Roboschool's walker as
       pybullet_envs simulates it (see "Walker2d v1" below); v0 is bipedbench's first
       model of it. See ``bipedbench/robots/walker2d.py``.
-    - ``atlas``: the boom-constrained Atlas v4, PD position control, control step 4 ms =
-      4 physics steps. See "Atlas" below and ``bipedbench/robots/atlas.py``.
+    - ``atlas``: the boom-constrained Atlas v4, position targets, control step 4 ms =
+      4 physics steps: v1 (the latest) with the authors' Webots servos ("Atlas v1" below),
+      v0 with stiff PD control ("Atlas" below). See ``bipedbench/robots/atlas.py``.
 
     ## Env kwargs
     - ``joint_ranges`` (Walker2d v1): ``"paper"`` (default) — hip −25°…115°, knee
@@ -204,6 +206,62 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       the PD's kd implicitly (``implicitfast``), PyBullet explicitly; contacts and limits
       differ as for every robot (above). No armature on either backend.
 
+    ## Atlas v1: the authors' Webots robot
+    ``bipedbench/Atlas-mujoco-v1`` and ``bipedbench/Atlas-pybullet-v1``: v0's robot (the same
+    bodies, masses, inertias, geometry, joint ranges, boom, friction, 4 ms control step of
+    4 physics steps, 1000-step episodes) with the actuation and task of the authors' Webots
+    env (hzm2016/SAC-AWMP at 72effa9: ``code/webots/atlas_boom/controllers/rl/gym_webots.py``
+    and ``worlds/atlas_change_foot.wbt``). Each difference from v0, as decided:
+    - **Actuation, matched.** The authors call ``setPosition(mid + half-range · a)`` on each
+      leg pitch motor. A Webots position motor commands, at every physics step, the joint
+      velocity v = P · (target − q), P = 10 s⁻¹ (the default ``controlPID``; the world sets
+      none), clipped to ``maxVelocity`` = 12 rad/s, and the physics engine's joint motor
+      holds v with at most the motor's torque. Here that law
+      (:class:`bipedbench.robots.description.ServoActuator`) at every 1 ms physics step:
+      PyBullet's velocity motor (the same kind of solver constraint as Webots' ODE motor)
+      with the torque limit as its force, and 20 solver iterations (with Roboschool's 5 the
+      servos cannot hold a standing pose: it creeps and falls at step 906); MuJoCo, the
+      same kind of constraint: friction loss (MuJoCo's force-bounded velocity constraint,
+      solved with the contacts) on a tendon that couples the joint to a rotor turning at
+      the commanded velocity (``backends/mujoco_backend.py``, ``_add_servo``). A velocity
+      actuator with ``forcerange`` was measured and rejected: MuJoCo clamps its explicit
+      force kv · (command − q̇) and drops its implicit term when clamped, so a stiff kv
+      chatters between ± the limit (a lifted foot's 0.1 rad ankle step overshot 4-fold)
+      and a soft one is no velocity constraint. Webots evaluates the law every 4 ms (its
+      basic time step);
+      here every 1 ms (the lag is the same to 0.1 %). So a small target step is followed as
+      a first-order lag of 0.1 s, a large one at 12 rad/s, and exploration noise on the
+      targets reaches the joints filtered rather than as torque spikes. Tests read all of
+      this back from each simulator.
+    - **Torque limits, matched**: the world's ``maxTorque``, hip pitch 260, knee 220, ankle
+      pitch 220 N m (v0: the URDF's 840 / 890 / 92).
+    - **Reset, matched**: every joint at 0 (straight legs, soles level, 1.9 mm above the
+      floor, centre of mass 6 mm ahead of the ankles), all velocities 0, **no noise**: every
+      episode starts from the same state whatever the seed, as the authors' (their robot
+      settles 40 ms at q = 0 after a physics reset). So the deterministic evaluation
+      episodes of one policy are identical. Holding q = 0 stands the whole 1000 steps on
+      both simulators.
+    - **Alive, matched**: +1 while the pelvis (the authors' GPS) is above 0.5 m and
+      |pitch| < 1 rad, else −1 and the episode ends (v0: 0.6 m).
+    - **Electricity, matched**: −2 · mean|τ/τ_max · s| − 0.1 · mean (τ/τ_max)², τ the
+      torque the motors applied (their torque feedback; ``BipedState.joint_torque``) and s the
+      authors' joint speed, half the change of the normalised angle over the control step
+      (0.5 · dt · q̇ / half-range). v0 uses the action and 0.1 · q̇, which for position
+      targets charges every target away from mid-range: a pull towards a crouch.
+    - **Feet collision, matched**: 0 (the authors' ``feet_collision_cost = 0``).
+    - **Joints at limit, kept** (the same in both): −0.2 per joint beyond 0.99 of its range,
+      so straight knees at their 0° limit cost 0.4 per step, as in the authors' env.
+    - **Progress, kept**: the change of −(distance to a target 1 km ahead)/dt at the
+      pelvis, which on the boom is the pelvis's forward speed, m/s; the authors measure the
+      speed along their boom's tangent from the GPS. Their boom has a 20 m radius; ours is
+      a planar constraint (an infinite radius).
+    - **Joint ranges, kept**: the paper's (hip −25°…115°, knee 0°…150°, ankle ±45°), over
+      which the action maps and the observation normalises. The authors' world limits the
+      motors to hip −30°…100°, knee 0°…140°, ankle ±40° and maps the action over those,
+      while normalising the observation over the paper's ranges.
+    - **Observation, kept**: the suite's 22-dim layout (one layout for every robot); the
+      authors' differs in scaling (pitch / π, joint speed as above).
+
     ## Walker2d v2 (and v1): Roboschool's walker
     ``bipedbench/Walker2d-{pybullet,mujoco}-v2`` reproduce pybullet_envs'
     ``Walker2DBulletEnv-v0`` (pybullet 3.2.7): the inertias PyBullet's MJCF importer gives
@@ -239,6 +297,8 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       are not comparable with PyBullet's; there is no link damping and no stale read.
 
     ## Version history
+    - v1 (Atlas): the authors' Webots servos, torque limits, reset, alive rule,
+      electricity and feet-collision cost ("Atlas v1" above); v0 unchanged.
     - v2 (Walker2d only): v1 with PyBullet's robot built by PyBullet's MJCF importer
       (bit-identical to pybullet_envs' walker); MuJoCo unchanged.
     - v1 (Walker2d only): Roboschool's walker as above; ``joint_ranges`` kwarg.
@@ -283,6 +343,7 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
             description.joint_ranges(),
             description.control_dt,
             progress_site_index=sites if len(sites) else None,
+            torque_limits=tuple(torque_limit(a) for a in description.actuators),
         )
         self.observation_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, (OBS_DIM,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (ACTION_DIM,), np.float32)

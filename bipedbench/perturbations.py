@@ -34,7 +34,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from bipedbench.robots.description import Body, Inertial, PDActuator, TorqueActuator
+from bipedbench.robots.description import Body, Inertial, torque_limit, with_torque_limit
 from bipedbench.robots.model import RobotModel
 
 MAX_SCALE = 100.0
@@ -182,11 +182,7 @@ class Perturbation:
             return dataclasses.replace(body, joint=joint)
 
         def strong(act):
-            if isinstance(act, TorqueActuator):
-                return dataclasses.replace(act, max_torque=act.max_torque * self.motor_scale)
-            if isinstance(act, PDActuator):
-                return dataclasses.replace(act, effort=act.effort * self.motor_scale)
-            raise TypeError(f"unsupported actuator {act!r}")
+            return with_torque_limit(act, torque_limit(act) * self.motor_scale)
 
         description = dataclasses.replace(
             d,

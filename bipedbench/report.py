@@ -357,9 +357,9 @@ def _similarity_md(runs: list[RunRecord], similarity: dict[str, dict], robot: st
     mixed = len({r.backend for r in runs}) > 1
     lines = [
         f"| method | seed |{' trained on |' if mixed else ''} similarity (mean cosine) "
-        "| hip / knee / ankle cosine | DTW hip / knee / ankle (deg) | cadence (steps/min) "
-        "| speed (m/s) | paper |",
-        f"|---|---:|{'---|' if mixed else ''}---:|---|---|---:|---:|---:|",
+        "| similarity, the authors' measure | hip / knee / ankle cosine "
+        "| DTW hip / knee / ankle (deg) | cadence (steps/min) | speed (m/s) | paper |",
+        f"|---|---:|{'---|' if mixed else ''}---:|---:|---|---|---:|---:|---:|",
     ]
     for run in runs:
         data = similarity.get(str(run.path))
@@ -371,9 +371,11 @@ def _similarity_md(runs: list[RunRecord], similarity: dict[str, dict], robot: st
         cosines = " / ".join(f"{j[k]['cosine']:.2f}" for k in JOINTS)
         dtw = " / ".join(f"{j[k]['dtw_deg']:.1f}" for k in JOINTS)
         ref_text = "—" if ref is None else f"{ref:.2f}"
+        authors = data.get("authors", {}).get("score")
+        authors_text = "—" if authors is None else f"{authors:.3f}"
         lines.append(
             f"| {method_label(run.agent, run.reward)} | {run.seed} "
-            f"|{f' {run.backend} |' if mixed else ''} {data['score']:.3f} "
+            f"|{f' {run.backend} |' if mixed else ''} {data['score']:.3f} | {authors_text} "
             f"| {cosines} | {dtw} | {data['cadence_steps_per_min']:.1f} "
             f"| {data['speed_m_per_s']:.2f} | {ref_text} |"
         )

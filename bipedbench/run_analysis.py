@@ -34,6 +34,8 @@ def analysis_settings(
         "seed": seed,
         "reference": str(reference) if reference else "packaged",
         "speed": speed,
+        # 2: the authors' measure beside the suite's (analysis.authors_similarity)
+        "measures": 2,
     }
 
 
@@ -49,6 +51,7 @@ def analyze_run(
     """Gait similarity of ``run_dir``'s ``policy`` over ``episodes`` episodes (episode i reset
     with ``seed + i``): the JSON written to ``out`` (default ``RUN/analysis``), the
     :class:`~bipedbench.analysis.gait_similarity.GaitSimilarity` and the curves' PNG."""
+    from bipedbench.analysis.authors_similarity import AUTHORS, similarity
     from bipedbench.analysis.gait_similarity import gait_similarity, load_human_gait
     from bipedbench.report import plot_gait_curves
     from bipedbench.rollout import run_rollout
@@ -72,6 +75,8 @@ def analyze_run(
             env.unwrapped.dt,
             human,
         )
+        authors = similarity([e.joint_pos for e in eps], [e.foot_contacts for e in eps],
+                             env.unwrapped.robot.joint_ranges(), AUTHORS, human)  # fmt: skip
         env_id = env.spec.id if env.spec else ""
     finally:
         env.close()
@@ -83,6 +88,8 @@ def analyze_run(
         **analysis_settings(run_dir, policy, episodes, seed, reference, speed),
         "mean_length": float(np.mean([e.n_steps for e in eps])),
         **result.to_dict(),
+        # the paper's similarity as its authors' code computes it
+        "authors": authors.to_dict(),
     }
     (target / ANALYSIS_FILE).write_text(json.dumps(data, indent=2) + "\n")
     png = plot_gait_curves(result, target / "gait_curves.png", f"{env_id} · {run_dir.name}")

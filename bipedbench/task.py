@@ -32,6 +32,8 @@ class WalkTask:
         progress_site_index: rows of ``BipedState.site_pos`` named by
             ``config.progress_sites`` (``RobotDescription.site_index``); ``None`` when the
             config names none.
+        torque_limits: (6,) the actuators' torque limits, N m (the Webots electricity's
+            τ_max; needed only by it).
 
     Attributes:
         z0: torso height at reset (episode state).
@@ -44,15 +46,25 @@ class WalkTask:
     joint_ranges: np.ndarray
     control_dt: float
     progress_site_index: np.ndarray | None = None
+    torque_limits: tuple[float, ...] | None = None
     _mid: np.ndarray = field(init=False, repr=False)
     _half_range: np.ndarray = field(init=False, repr=False)
     _signs: np.ndarray | None = field(init=False, repr=False)
+    _webots_effort: np.ndarray | None = field(init=False, repr=False)
+    _webots_speed: np.ndarray | None = field(init=False, repr=False)
     z0: float = field(init=False, default=0.0)
     potential: float = field(init=False, default=0.0)
     observed_contacts: np.ndarray = field(init=False, default_factory=lambda: np.zeros(2))
 
     def __post_init__(self) -> None:
         self._mid, self._half_range = range_mid_half(self.joint_ranges)
+        self._webots_effort = self._webots_speed = None
+        if self.config.reward.electricity == "webots":
+            if self.torque_limits is None:
+                raise ValueError("the Webots electricity needs the actuators' torque_limits")
+            # τ · (1/τ_max) and q̇ · (0.5 dt / half-range): the factors once, not every step
+            self._webots_effort = 1.0 / np.asarray(self.torque_limits, dtype=float)
+            self._webots_speed = 0.5 * self.control_dt / self._half_range
         if bool(self.config.progress_sites) != (self.progress_site_index is not None):
             raise ValueError("progress_site_index must be given exactly when progress_sites is")
         signs = np.asarray(self.config.joint_signs, dtype=float)
@@ -107,12 +119,17 @@ class WalkTask:
         potential = self._potential_of(xy)
         progress = potential - self.potential
         self.potential = potential
+        if self._webots_effort is None:
+            effort, effort_speed = action, joint_speed
+        else:  # the authors' Webots electricity (DefaultRewardParams.electricity)
+            effort = state.joint_torque * self._webots_effort
+            effort_speed = state.joint_vel * self._webots_speed
         terms = default_reward_terms(
             height=float(state.torso_pos[2]),
             pitch=float(state.torso_rpy[1]),
             progress=progress,
-            action=action,
-            joint_speed_obs=joint_speed,
+            effort=effort,
+            joint_speed=effort_speed,
             joint_pos_norm=joint_pos_norm,
             feet_other_contacts=int(state.foot_other_contact.sum()),
             params=self.config.reward,

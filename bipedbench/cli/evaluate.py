@@ -75,24 +75,40 @@ def analyze(
     out: Annotated[
         Path | None, typer.Option(help="Output directory (default: RUN_DIR/analysis).")
     ] = None,
+    measure: Annotated[
+        str,
+        typer.Option(
+            help="suite: the paper's text as the suite reads it (the default); authors: as "
+            "the authors' analysis code computes it (bipedbench.analysis.authors_similarity). "
+            "Both are computed and written; this picks the table shown."
+        ),
+    ] = "suite",
 ) -> None:
     """Gait similarity to humans of a run's policy (the paper's cosine, DTW, Fréchet,
     cadence, step length, speed); writes gait_similarity.json and gait_curves.png."""
     from bipedbench.run_analysis import analyze_run
 
+    if measure not in ("suite", "authors"):
+        raise fail(f"--measure must be suite or authors, got {measure!r}")
     try:
-        _, result, png = analyze_run(run_dir, episodes, policy, reference, speed, seed, out)
+        data, result, png = analyze_run(run_dir, episodes, policy, reference, speed, seed, out)
     except (OSError, RuntimeError, ValueError) as exc:
         raise fail(str(exc)) from None
     target = out or run_dir / "analysis"
-    table = Table("joint", "cosine", "DTW (deg)", "Fréchet (deg)", "in human ±SD band")
-    for name, j in result.joints.items():
-        table.add_row(
-            name, f"{j.cosine:.3f}", f"{j.dtw_deg:.1f}", f"{j.frechet_deg:.1f}", f"{j.in_band:.0%}"
-        )
+    authors = data["authors"]
+    if measure == "authors":
+        table = Table("joint", "cosine (authors' measure)")
+        for name, cosine in authors["joints"].items():
+            table.add_row(name, f"{cosine:.3f}")
+    else:
+        table = Table("joint", "cosine", "DTW (deg)", "Fréchet (deg)", "in human ±SD band")
+        for name, j in result.joints.items():
+            table.add_row(name, f"{j.cosine:.3f}", f"{j.dtw_deg:.1f}", f"{j.frechet_deg:.1f}",
+                          f"{j.in_band:.0%}")  # fmt: skip
     console.print(table)
     console.print(
-        f"similarity (mean cosine) {result.score:.3f} over {result.gaits[0]} right / "
+        f"similarity (mean cosine) {result.score:.3f} (the suite's measure), "
+        f"{authors['score']:.3f} (the authors'), over {result.gaits[0]} right / "
         f"{result.gaits[1]} left gaits; cadence {result.cadence:.1f} steps/min, step length "
         f"{result.step_length:.2f} m, speed {result.speed:.2f} m/s\nwrote "
         f"{target / 'gait_similarity.json'} and {png}",

@@ -103,13 +103,20 @@ def leaderboard_build(
     robustness: Annotated[
         bool, typer.Option(help="Also re-run every claimed robustness grid (slow).")
     ] = False,
+    cache: Annotated[
+        bool,
+        typer.Option(
+            help="Keep verifications in OUT/verifications and re-measure only new archives "
+            "(or all, after a protocol change); --no-cache measures every archive anew."
+        ),
+    ] = True,
 ) -> None:
     """Verify every submission and write LEADERBOARD.md, index.html and the figures (a bad
     archive is listed as rejected, the rest is built)."""
     from bipedbench.leaderboard.build import build
 
     try:
-        path = build(submissions, out, episodes, robustness)
+        path = build(submissions, out, episodes, robustness, use_cache=cache)
     except (ValueError, OSError) as exc:
         raise fail(str(exc)) from None
     typer.echo(f"wrote {path}, {out / 'index.html'}")

@@ -3,8 +3,14 @@
 Every ``*.zip`` in the directory is verified (:func:`bipedbench.leaderboard.verify.verify`);
 an archive that fails in any way — a rejected check, or anything else that goes wrong while
 reading it — is listed under "Rejected" with its one-line reason, and the rest of the board
-is built. An archive identical to one already read, or holding weights that another entry
-already has, is listed once.
+is built. Archives are read in the order they entered the board's git repository (the first
+commit that added each; not yet committed: last): an archive identical to one already read is
+listed once, and one holding weights that an earlier archive already has is rejected, naming
+it — a copy never displaces its original, whatever its name, description or claims.
+Verifications are cached in ``OUT/verifications/`` under the archive's sha256 and the
+verifier's protocol (``verify.protocol_key``): a rebuild measures only new archives, a
+protocol change measures all, ``--no-cache`` forces it, and a cache file that does not parse
+is measured anew.
 
 One table per evaluation env (the env id and the kwargs that define a table): an env id
 names its backend, so a table never mixes simulators. A submission appears in every table
@@ -83,20 +89,134 @@ def one_line(exc: BaseException) -> str:
     return text[:300] + ("…" if len(text) > 300 else "")
 
 
+@dataclass(frozen=True)
+class Arrival:
+    """When an archive entered the board's repository: the first commit that added it
+    (time, then commit order), or, not yet committed, after every committed one."""
+
+    path: Path
+    committed: float | None  # commit time, s since the epoch; None: not in the repository
+    order: int  # position in the repository's history (0: oldest); untracked: after all
+
+    @property
+    def date(self) -> str:
+        when = self.committed if self.committed is not None else self.path.stat().st_mtime
+        return time.strftime("%Y-%m-%d", time.gmtime(when))
+
+
+def arrivals(directory: Path) -> list[Arrival]:
+    """The archives of ``directory`` in the order they entered its git repository (the
+    first commit that added each; the submitter controls neither it nor the maintainer's
+    merge), archives not yet committed last, by modification time then name."""
+    import subprocess
+
+    paths = sorted(Path(directory).glob("*.zip"))
+    first: dict[str, tuple[int, float]] = {}
+    try:
+        log = subprocess.run(
+            ["git", "log", "--reverse", "--diff-filter=A", "--name-only", "--format=@%ct",
+             "--", "."],
+            cwd=directory, capture_output=True, text=True, timeout=60, check=True,
+        ).stdout  # fmt: skip
+        top = subprocess.run(["git", "rev-parse", "--show-toplevel"], cwd=directory,
+                             capture_output=True, text=True, timeout=60, check=True)  # fmt: skip
+        root = Path(top.stdout.strip())
+    except (OSError, subprocess.SubprocessError):
+        log, root = "", Path(directory)
+    stamp, n = 0.0, 0
+    for line in log.splitlines():
+        if line.startswith("@"):
+            stamp = float(line[1:])
+        elif line.strip():
+            name = str((root / line.strip()).resolve())
+            if name not in first:
+                first[name] = (n, stamp)
+                n += 1
+    out = []
+    for path in paths:
+        order, when = first.get(str(path.resolve()), (None, None))
+        out.append(Arrival(path, when, n + 1 if order is None else order))
+    return sorted(out, key=lambda a: (a.order, a.path.stat().st_mtime, a.path.name))
+
+
+#: Where ``leaderboard build`` keeps its verifications, inside its output directory (the
+#: builder's, never the submitters').
+CACHE_DIR = "verifications"
+
+
+def _cache_read(cache: Path | None, digest: str, key: dict) -> dict | None:
+    """The cached verification of the archive of sha256 ``digest`` under ``key``, or None
+    (absent, another protocol, or not parseable: then it is measured anew)."""
+    import json
+
+    if cache is None:
+        return None
+    path = cache / f"{digest}.json"
+    try:
+        data = json.loads(path.read_text())
+        if data["key"] != key or data["archive"] != digest:
+            return None
+        entries = [_entry_from_json(e) for e in data["entries"]]
+        return {"entries": entries, "weights": [str(h) for h in data["weights"]]}
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _cache_write(cache: Path | None, digest: str, key: dict, entries: list[Entry],
+                 weights: list[str]) -> None:  # fmt: skip
+    import json
+
+    if cache is None:
+        return
+    cache.mkdir(parents=True, exist_ok=True)
+    data = {"key": key, "archive": digest, "weights": weights,
+            "entries": [_entry_to_json(e) for e in entries]}  # fmt: skip
+    tmp = cache / f"{digest}.json.partial"
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    tmp.replace(cache / f"{digest}.json")
+
+
+def _entry_to_json(e: Entry) -> dict:
+    d = dict(e.__dict__)
+    d["claimed"], d["verified"] = e.claimed.tolist(), e.verified.tolist()
+    return d
+
+
+def _entry_from_json(d: dict) -> Entry:
+    d = dict(d)
+    d["claimed"] = np.asarray(d["claimed"], dtype=float)
+    d["verified"] = np.asarray(d["verified"], dtype=float)
+    entry = Entry(**d)
+    if not (np.isfinite(entry.verified).all() and len(entry.verified) == len(entry.walks)):
+        raise ValueError("not a verification")
+    return entry
+
+
 def load_entries(
     directory: Path,
     episodes: int = BOARD_EPISODES,
     robustness: bool = False,
     time_budget: float | None = None,
+    cache: Path | None = None,
 ) -> tuple[list[Entry], list[str]]:
     """Entries of every submission in ``directory`` (one per table env it is measured on)
-    and one line per rejected archive; with ``robustness`` the claimed grids are re-run."""
+    and one line per rejected archive; with ``robustness`` the claimed grids are re-run.
+
+    Archives are taken in the order they entered the repository (:func:`arrivals`): of two
+    that hold the same weights, the one that came first stays and the later is rejected,
+    whatever the names, descriptions or claims. With ``cache`` (a directory) a verified
+    archive is kept there under its sha256 and the protocol (:func:`verify.protocol_key`)
+    and not measured again while both are unchanged."""
+    from bipedbench.leaderboard.verify import protocol_key
+
     entries: list[Entry] = []
     rejected: list[str] = []
     archives: dict[str, str] = {}  # sha256 of an archive → its file
     weights: dict[str, str] = {}  # sha256 of a seed's weights → its archive
     options = {} if time_budget is None else {"time_budget": time_budget}
-    for path in sorted(Path(directory).glob("*.zip")):
+    key = protocol_key(episodes, robustness)
+    for arrival in arrivals(directory):
+        path = arrival.path
         try:
             if path.stat().st_size > MAX_ARCHIVE:
                 raise SubmissionError(f"size: archive exceeds {MAX_ARCHIVE} bytes")
@@ -105,19 +225,31 @@ def load_entries(
                 rejected.append(f"{path.name}: identical to {archives[digest]} (listed once)")
                 continue
             archives[digest] = path.name
-            result = verify(path, episodes, robustness=robustness, **options)
-            again = [weights[h] for h in result.submission["files"].values() if h in weights]
+            cached = _cache_read(cache, digest, key)
+            if cached is not None:
+                found, hashes = cached["entries"], cached["weights"]
+                for e in found:
+                    e.file, e.date = path.name, arrival.date
+            else:
+                result = verify(path, episodes, robustness=robustness, **options)
+                hashes = list(result.submission["files"].values())
+                found = _entries(path, result, robustness, arrival.date)
+            again = [weights[h] for h in hashes if h in weights]
             if again:
-                raise SubmissionError(f"seeds: holds weights already on the board in {again[0]}")
+                raise SubmissionError(
+                    f"seeds: holds weights of {again[0]}, which entered the board first"
+                )
+            if cached is None:
+                _cache_write(cache, digest, key, found, hashes)
         except Exception as exc:  # any failure of any archive rejects that archive only
             rejected.append(f"{path.name}: {one_line(exc)}")
             continue
-        weights.update({h: path.name for h in result.submission["files"].values()})
-        entries += _entries(path, result, robustness)
+        weights.update({h: path.name for h in hashes})
+        entries += found
     return entries, rejected
 
 
-def _entries(path: Path, result: Verified, robustness: bool) -> list[Entry]:
+def _entries(path: Path, result: Verified, robustness: bool, date: str) -> list[Entry]:
     sub = result.submission
     seeds = sub["seeds"]
     claims = result.robustness if robustness else {
@@ -125,7 +257,9 @@ def _entries(path: Path, result: Verified, robustness: bool) -> list[Entry]:
     walls = [s["wall_time"] for s in seeds if s["wall_time"]]
     hw = sub["hardware"]
     hardware = ", ".join(str(hw[k]) for k in ("machine", "device") if hw.get(k)) or "—"
-    if hw.get("threads"):
+    if hw.get("threads") == "auto":  # archives of earlier releases (submit resolves it now)
+        hardware += ", threads: auto"
+    elif hw.get("threads"):
         hardware += f", {hw['threads']} thread(s)"
     out = []
     for table_id, scores in result.scores.items():
@@ -148,7 +282,7 @@ def _entries(path: Path, result: Verified, robustness: bool) -> list[Entry]:
                 robustness_suites=[suite_of(s["robustness"]) for s in seeds if s["seed"] in claims],
                 wall_time=float(np.mean(walls)) if walls else None,
                 hardware=hardware,
-                date=time.strftime("%Y-%m-%d", time.gmtime(path.stat().st_mtime)),
+                date=date,
             )
         )
     return out
@@ -200,10 +334,18 @@ def build(
     episodes: int = BOARD_EPISODES,
     robustness: bool = False,
     time_budget: float | None = None,
+    use_cache: bool = True,
 ) -> Path:
     """Writes LEADERBOARD.md, index.html and the figures into ``out``; with ``robustness``
-    the claimed robustness grids are re-run (slow) and the column says so."""
-    entries, rejected = load_entries(directory, episodes, robustness, time_budget)
+    the claimed robustness grids are re-run (slow) and the column says so. Verifications
+    are cached in ``out/verifications`` (``use_cache=False``: every archive is measured
+    anew, and the cache rewritten)."""
+    cache = out / CACHE_DIR
+    if not use_cache and cache.is_dir():
+        import shutil
+
+        shutil.rmtree(cache)
+    entries, rejected = load_entries(directory, episodes, robustness, time_budget, cache)
     out.mkdir(parents=True, exist_ok=True)
     tables: dict[str, list[Entry]] = {}
     for e in entries:

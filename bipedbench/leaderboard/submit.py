@@ -19,8 +19,8 @@ from bipedbench.leaderboard.archive import (
     sha256,
     weights_name,
 )
-from bipedbench.training.checkpoint import load_tensors, read_json
-from bipedbench.training.runs import read_run_config
+from bipedbench.training.checkpoint import read_json
+from bipedbench.training.runs import ACTOR_FILE, load_policy, read_run_config
 
 
 def actor_tensors(agent_state: dict[str, Any]) -> dict[str, torch.Tensor]:
@@ -37,10 +37,13 @@ def _seed_entry(run_dir: Path) -> tuple[dict[str, Any], bytes, dict[str, Any]]:
     summary_path = run_dir / "summary.json"
     if not summary_path.is_file() or read_json(summary_path).get("steps", 0) < config.train.steps:
         raise SubmissionError(f"{run_dir} has not finished its {config.train.steps} steps")
-    if not (run_dir / "best_policy.pt").is_file():
-        raise SubmissionError(f"{run_dir} has no best_policy.pt (no weights to submit)")
-    best = load_tensors(run_dir / "best_policy.pt")
-    weights = save_safetensors(actor_tensors(best["agent"]))
+    if not any((run_dir / f).is_file() for f in ("best_policy.pt", ACTOR_FILE)):
+        raise SubmissionError(
+            f"{run_dir} has no best_policy.pt or {ACTOR_FILE} (no weights to submit)"
+        )
+    # the full best policy of a run, or the actor alone that a committed run keeps
+    best, _ = load_policy(run_dir, "best")
+    weights = save_safetensors(actor_tensors(best))
     with (run_dir / "evaluations.csv").open(newline="") as f:
         rows = list(csv.DictReader(f))
     curve = [[int(r["step"]), float(r["mean_return"])] for r in rows]
@@ -128,7 +131,7 @@ def make_submission(
         if description or link:
             submission["method"] = {"description": description, "link": link}
     else:
-        submission = _header(config, saved, description, link)
+        submission = _header(config, saved, description, link, Path(run_dirs[0]))
     submission["seeds"] = sorted(entries, key=lambda e: e["seed"])
     submission["files"] = {name: sha256(data) for name, data in sorted(blobs.items())}
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -172,7 +175,23 @@ def _extended(
     return submission, blobs
 
 
-def _header(config: Any, saved: dict[str, Any], description: str, link: str) -> dict[str, Any]:
+def _threads_used(saved: dict[str, Any], run_dir: Path) -> int | None:
+    """The torch threads the run used: its ``--threads`` when a number, else (``auto``,
+    the default) the count its train.csv recorded, else unknown."""
+    threads = saved.get("threads")
+    if isinstance(threads, int) and not isinstance(threads, bool):
+        return threads
+    try:
+        with (run_dir / "train.csv").open(newline="") as f:
+            rows = [r for r in csv.DictReader(f) if r.get("threads")]
+        return int(rows[-1]["threads"]) if rows else None
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _header(
+    config: Any, saved: dict[str, Any], description: str, link: str, run_dir: Path
+) -> dict[str, Any]:
     """A new submission's fields besides its seeds and files."""
     versions = saved.get("versions", {})
     return {
@@ -196,6 +215,6 @@ def _header(config: Any, saved: dict[str, Any], description: str, link: str) -> 
             "machine": platform.machine(),
             "python": platform.python_version(),
             "device": saved.get("device"),
-            "threads": saved.get("threads"),
+            "threads": _threads_used(saved, run_dir),
         },
     }

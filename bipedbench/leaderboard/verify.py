@@ -20,7 +20,9 @@ the submitter, decides how the policy is measured:
 - **What the board shows as measured is measured here**: each seed's mean return over
   ``episodes`` (default ``BOARD_EPISODES``, 100) deterministic episodes of Σ r^d, its walking
   fraction (the robot's verdict, :mod:`bipedbench.analysis.walking`) and mean episode length,
-  under a time budget per seed and table (:data:`TIME_BUDGET`).
+  under a time budget per seed and table (:data:`TIME_BUDGET`) and one per archive
+  (:data:`ARCHIVE_TIME_BUDGET`); an archive of more than :data:`MAX_SEEDS` seeds or
+  :data:`MAX_EPISODES_PER_ARCHIVE` episodes in all is rejected before any episode runs.
 - **Claims are labelled claims.** The paper's statistic — the highest 10-episode test return
   seen during training — cannot be re-measured; a claim of it above what the policy reaches
   in any board episode (:data:`TOLERANCE` · |x| + :data:`TOLERANCE_ABS`) is rejected, and the
@@ -63,6 +65,17 @@ MAX_WINDOW = 64
 #: Seconds one seed's measurement on one table may take (100 episodes of at most 1000
 #: steps; an honest policy needs a fraction of it, a runaway config is stopped).
 TIME_BUDGET = 900.0
+#: Bounds per archive, checked before any episode runs (seeds, episodes) or while it is
+#: measured (time): the paper reports 5 seeds, so 10 is room for more; 100 episodes per
+#: seed on each of at most two table envs; and all of an archive's measurements within
+#: ARCHIVE_TIME_BUDGET seconds, whatever each one's own budget left.
+MAX_SEEDS = 10
+MAX_EPISODES_PER_ARCHIVE = MAX_SEEDS * BOARD_EPISODES * 2
+ARCHIVE_TIME_BUDGET = 7200.0
+#: The board's protocol version: a change of the episodes' reset seeds, the tables, the
+#: walking verdict or the measurement bumps it, and cached verifications of the previous
+#: version are measured anew (``leaderboard build``'s cache keys on it).
+PROTOCOL_VERSION = 2
 TOLERANCE = 0.05
 TOLERANCE_ABS = 10.0
 ROBUSTNESS_TOLERANCE = 0.02
@@ -113,20 +126,47 @@ def table_envs(robot: str, backend: str, version: str) -> list[tuple[str, str]]:
     return [(env_id(robot, backend, v), v) for v in versions]
 
 
+def protocol_key(episodes: int = BOARD_EPISODES, robustness: bool = False) -> dict[str, Any]:
+    """What a verification's result depends on besides the archive's bytes: the protocol
+    version and its parts (a cached verification is valid only under an equal key)."""
+    from bipedbench.analysis.walking import VERDICT_VERSION
+    from bipedbench.training.evaluation import BOARD_SEED
+
+    return {"protocol": PROTOCOL_VERSION, "episodes": episodes, "board_seed": BOARD_SEED,
+            "verdict": VERDICT_VERSION, "robustness": robustness,
+            "tables": {k: [list(f) for f in v] for k, v in TABLE_FAMILIES.items()},
+            "table_kwargs": {k: list(v) for k, v in TABLE_KWARGS.items()}}  # fmt: skip
+
+
+def check_archive_bounds(n_seeds: int, n_tables: int, episodes: int) -> None:
+    """Rejects an archive whose measurement would exceed the per-archive bounds
+    (:data:`MAX_SEEDS`, :data:`MAX_EPISODES_PER_ARCHIVE`), before any episode runs."""
+    if n_seeds > MAX_SEEDS:
+        raise fail("bounds", f"{n_seeds} seeds; an archive holds at most {MAX_SEEDS}")
+    total = n_seeds * n_tables * episodes
+    if total > MAX_EPISODES_PER_ARCHIVE:
+        raise fail("bounds", f"{n_seeds} seeds × {n_tables} table env(s) × {episodes} "
+                   f"episodes = {total}; an archive may cost at most "
+                   f"{MAX_EPISODES_PER_ARCHIVE} episodes")  # fmt: skip
+
+
 def verify(
     path: Path,
     episodes: int = BOARD_EPISODES,
     device: str = "cpu",
     robustness: bool = False,
     time_budget: float = TIME_BUDGET,
+    archive_budget: float = ARCHIVE_TIME_BUDGET,
 ) -> Verified:
     """Every check of the module docstring; raises :class:`SubmissionError` at the first
-    that fails."""
+    that fails. ``time_budget`` bounds one seed's measurement on one table env,
+    ``archive_budget`` all of the archive's (seconds)."""
     import gymnasium as gym
     import torch
 
     from bipedbench.envs import env_id
 
+    started = time.monotonic()
     submission, blobs = read_archive(path)
     env = submission["env"]
     try:
@@ -140,8 +180,11 @@ def verify(
     kwargs = table_kwargs(env["kwargs"])
     agent_cls, config = _agent_config(submission["agent"])
     seeds = submission["seeds"]
+    tables = table_envs(env["robot"], env["backend"], env["version"])
+    check_archive_bounds(len(seeds), len(tables), episodes)
+    archive_deadline = started + archive_budget
     scores: dict[str, dict[int, EvalResult]] = {}
-    for table_id, _version in table_envs(env["robot"], env["backend"], env["version"]):
+    for table_id, _version in tables:
         try:
             made = gym.make(table_id, **kwargs)
         except (ValueError, TypeError) as exc:
@@ -155,7 +198,12 @@ def verify(
                 agent = _policy(agent_cls, config, obs_dim, act_dim, blobs[seed["weights"]],
                                 seed["weights"], torch.device(device))  # fmt: skip
                 scores[table_id][seed["seed"]] = _measure(
-                    agent, made, episodes, time_budget, f"seed {seed['seed']} on {table_id}"
+                    agent,
+                    made,
+                    episodes,
+                    time_budget,
+                    f"seed {seed['seed']} on {table_id}",
+                    archive_deadline,
                 )
         finally:
             made.close()
@@ -254,13 +302,19 @@ def _policy(
     return agent
 
 
-def _measure(agent: Any, env: Any, episodes: int, budget: float, what: str) -> EvalResult:
+def _measure(
+    agent: Any, env: Any, episodes: int, budget: float, what: str, archive_deadline: float
+) -> EvalResult:
     from bipedbench.training.evaluation import EvaluationTimeout, evaluate
 
+    own = time.monotonic() + budget
     try:
         result = evaluate(agent, env, episodes, 0, reset_seeds=board_seeds(episodes),
-                          deadline=time.monotonic() + budget)  # fmt: skip
+                          deadline=min(own, archive_deadline))  # fmt: skip
     except EvaluationTimeout:
+        if archive_deadline < own:
+            raise fail("time budget", f"{what}: the archive's measurements ran past its "
+                       "total budget") from None  # fmt: skip
         raise fail("time budget", f"{what}: {episodes} episodes ran past {budget:.0f} s") from None
     if not np.all(np.isfinite(result.returns)):
         raise fail("re-evaluation", f"{what}: the policy's returns are not finite")

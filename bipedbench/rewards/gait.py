@@ -20,7 +20,12 @@ Details the paper leaves open, as decided here:
   reset is no strike). A raw run of the other value changes the state once it has lasted
   ``debounce`` steps; the change is *dated* at the run's first step and *known* ``debounce − 1``
   steps later. A 0→1 change is a heel strike. Shorter runs (chatter) are ignored, and so is a
-  run still shorter than ``debounce`` when the episode ends.
+  run still shorter than ``debounce`` when the episode ends. The debounce counts control
+  steps, as the paper's reward does, on every robot: 3 steps are 49.5 ms on Walker2d
+  (16.5 ms steps) but 12 ms on Atlas (4 ms steps), where a foot skimming the floor can
+  count as several strikes. The gait reward keeps the paper's definition on Atlas v0 and
+  v1 alike; the walking verdict (``bipedbench.analysis.walking``) instead debounces over
+  the same 49.5 ms on every robot.
 - **Gait.** Right heel strikes R_0 < R_1 < … cut the episode into gaits: gait k is the steps
   [R_k, R_{k+1}), T^g = R_{k+1} − R_k, complete iff T^g > ``min_gait_steps``. Steps before R_0
   or in the gait still open at the episode end belong to no gait. Incomplete gaits are neither

@@ -18,13 +18,19 @@ flexion), and their ranges are the paper's: hip −25°…115°, knee 0°…150�
 Frames at q = 0: hips 0.066 m below the pelvis origin, knees 0.374 m below the hips
 (0.05 m behind), ankles 0.422 m below the knees, soles 0.0741 m below the ankles.
 
-Control: PD position control, ``τ = clip(kp (target − q) − kd q̇, ±effort)`` at every
+Two versions share these bodies. v1 (``ATLAS_V1``, ``atlas_v1``, at the end of this file):
+the authors' Webots servos (``ServoActuator``: velocity 10 · (target − q) capped at
+12 rad/s, held with at most 260 / 220 / 220 N m), their reset at q = 0 without noise, alive
+rule and electricity; see ``BipedEnv``'s "Atlas v1". v0 (``ATLAS``) is described below.
+
+v0 control: PD position control, ``τ = clip(kp (target − q) − kd q̇, ±effort)`` at every
 physics step, with the URDF efforts as torque limits (hpy 840, kny 890, aky 92 N m). See
 ``GAINS`` for the gains and why; the control step is the paper's Webots 4 ms.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 from bipedbench.rewards.default import DefaultRewardParams
@@ -36,9 +42,10 @@ from bipedbench.robots.description import (
     Joint,
     PDActuator,
     RobotDescription,
+    ServoActuator,
     Sphere,
 )
-from bipedbench.robots.model import WalkTaskConfig
+from bipedbench.robots.model import RobotModel, WalkTaskConfig
 
 SAGITTAL_JOINTS = ("r_leg_hpy", "r_leg_kny", "r_leg_aky", "l_leg_hpy", "l_leg_kny", "l_leg_aky")
 RANGES_DEG = {"hpy": (-25.0, 115.0), "kny": (0.0, 150.0), "aky": (-45.0, 45.0)}
@@ -767,3 +774,60 @@ ATLAS_TASK = WalkTaskConfig(
     # hip → knee 0.374, knee → ankle 0.422, ankle → sole 0.0741 m (the frames above)
     leg_length=0.870,
 )
+
+
+# --- v1: the authors' Webots robot's actuation and task ------------------------------
+# Source: hzm2016/SAC-AWMP at 72effa9, code/webots/atlas_boom/controllers/rl/gym_webots.py
+# and worlds/atlas_change_foot.wbt (read for facts; nothing of it is copied).
+
+#: ``maxTorque`` of the world's leg pitch motors (LLegLhy / LLegKny / LLegUay and the right
+#: ones), N m.
+WEBOTS_MAX_TORQUE = {"hpy": 260.0, "kny": 220.0, "aky": 220.0}
+#: Webots' default ``controlPID`` P (the world sets none), 1/s, and the motors'
+#: ``maxVelocity``, rad/s.
+WEBOTS_SERVO_GAIN = 10.0
+WEBOTS_MAX_VELOCITY = 12.0
+#: The authors' reset: every motor at 0, the robot at its initial pose, no noise. At q = 0
+#: with the pelvis at PELVIS_HEIGHT the soles are 1.9 mm above the floor (the world puts the
+#: GPS, in the pelvis, at 0.9345 m) and the centre of mass is 6 mm ahead of the ankles.
+V1_RESET_POSE = (0.0,) * 6
+
+ATLAS_V1 = dataclasses.replace(
+    ATLAS,
+    actuators=tuple(
+        ServoActuator(
+            joint=j,
+            max_torque=WEBOTS_MAX_TORQUE[j.rsplit("_", 1)[1]],
+            gain=WEBOTS_SERVO_GAIN,
+            max_velocity=WEBOTS_MAX_VELOCITY,
+        )
+        for j in SAGITTAL_JOINTS
+    ),
+)
+
+ATLAS_V1_TASK = WalkTaskConfig(
+    reward=DefaultRewardParams(
+        # the GPS height (pelvis) > 0.5 m and |pitch| < 1 rad, as gym_webots.alive_bonus
+        alive_height=0.5,
+        alive_max_pitch=1.0,
+        joints_at_limit_cost=-0.2,
+        # gym_webots sets feet_collision_cost = 0 (it has no self-collision sensor)
+        feet_collision_cost=0.0,
+        electricity="webots",
+    ),
+    reset_noise=0.0,
+    reset_joint_pos=V1_RESET_POSE,
+    max_episode_steps=1000,
+    leg_length=ATLAS_TASK.leg_length,
+)
+
+
+def atlas_v0() -> RobotModel:
+    """Atlas-v0: the PD-controlled Atlas of bipedbench's first release (unchanged)."""
+    return RobotModel(ATLAS, ATLAS_TASK)
+
+
+def atlas_v1() -> RobotModel:
+    """Atlas-v1: v0's robot with the authors' Webots servos, torque limits, reset, alive
+    rule and electricity (``BipedEnv``'s docstring, "Atlas v1")."""
+    return RobotModel(ATLAS_V1, ATLAS_V1_TASK, sim_settings="webots")

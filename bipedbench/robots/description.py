@@ -20,6 +20,7 @@ units and in one convention:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -179,7 +180,42 @@ class PDActuator:
     kind: Literal["pd"] = "pd"
 
 
-Actuator = TorqueActuator | PDActuator
+@dataclass(frozen=True)
+class ServoActuator:
+    """A Webots position motor (the paper's Atlas): a speed-limited velocity servo.
+
+    At every physics step the joint motor is commanded the velocity
+    ``v = clip(gain · (target − q), ±max_velocity)`` (Webots' ``Motor`` position control
+    with ``controlPID`` P = ``gain``, I = D = 0), and the simulator's joint motor reaches
+    that velocity with at most ``max_torque`` (a velocity constraint of the solver, as in
+    Webots' ODE; MuJoCo: a stiff velocity actuator under its implicit integrator). A step
+    of the target is therefore followed as a first-order lag of ``1 / gain`` seconds,
+    capped at ``max_velocity``, and a load above ``max_torque`` saturates the motor. The
+    action in [-1, 1] maps linearly onto the joint's range to give ``target``.
+    """
+
+    joint: str
+    max_torque: float
+    gain: float = 10.0
+    max_velocity: float = 12.0
+    kind: Literal["servo"] = "servo"
+
+
+Actuator = TorqueActuator | PDActuator | ServoActuator
+
+
+def torque_limit(actuator: Actuator) -> float:
+    """The most torque ``actuator`` applies, N m (the denominator of τ/τ_max)."""
+    if isinstance(actuator, PDActuator):
+        return actuator.effort
+    return actuator.max_torque
+
+
+def with_torque_limit(actuator: Actuator, limit: float) -> Actuator:
+    """``actuator`` with its torque limit set to ``limit`` N m (motor-strength changes)."""
+    if isinstance(actuator, PDActuator):
+        return dataclasses.replace(actuator, effort=limit)
+    return dataclasses.replace(actuator, max_torque=limit)
 
 
 @dataclass(frozen=True)

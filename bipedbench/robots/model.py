@@ -52,7 +52,7 @@ class WalkTaskConfig:
 
 
 #: Simulator settings presets every backend knows (see each backend's docstring).
-SIM_SETTINGS: tuple[str, ...] = ("bipedbench", "roboschool", "roboschool-mjcf")
+SIM_SETTINGS: tuple[str, ...] = ("bipedbench", "roboschool", "roboschool-mjcf", "webots")
 
 
 @dataclass(frozen=True)
@@ -64,8 +64,9 @@ class RobotModel:
         task: alive threshold, reset pose and noise, reward constants, progress sites.
         sim_settings: the simulator settings preset each backend applies
             (:data:`SIM_SETTINGS`): ``"bipedbench"``, ``"roboschool"`` for PyBullet's
-            settings as pybullet_envs sets them, or ``"roboschool-mjcf"``: those, and the
-            robot built by PyBullet's MJCF importer (Walker2d v2).
+            settings as pybullet_envs sets them, ``"roboschool-mjcf"``: those, and the
+            robot built by PyBullet's MJCF importer (Walker2d v2), or ``"webots"`` for
+            servo-driven robots (Atlas v1: 20 solver iterations on PyBullet).
     """
 
     description: RobotDescription

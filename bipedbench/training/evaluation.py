@@ -10,7 +10,12 @@ import gymnasium as gym
 import numpy as np
 
 from bipedbench.agents.common import Agent
-from bipedbench.analysis.walking import WalkVerdict, criteria_for_env, walk_verdict
+from bipedbench.analysis.walking import (
+    VERDICT_VERSION,
+    WalkVerdict,
+    criteria_for_env,
+    walk_verdict,
+)
 from bipedbench.training.environment import ActionScaler, ObsWindow, episode_seed
 
 EVAL_STREAM = 1
@@ -43,6 +48,14 @@ class EvalResult:
         return float(np.mean([v.walks for v in self.verdicts]))
 
     @property
+    def time_limit_fraction(self) -> float:
+        """Fraction of episodes that reached the time limit rather than fall (NaN when the
+        env cannot tell)."""
+        if not self.verdicts:
+            return float("nan")
+        return float(np.mean([not v.fell for v in self.verdicts]))
+
+    @property
     def mean_displacement(self) -> float:
         if not self.verdicts:
             return float("nan")
@@ -58,7 +71,9 @@ class EvalResult:
         """``"7/10 walk"``, or ``""`` when the env cannot tell."""
         if not self.verdicts:
             return ""
-        return f"{sum(v.walks for v in self.verdicts)}/{len(self.verdicts)} walk"
+        n = len(self.verdicts)
+        falls = sum(v.fell for v in self.verdicts)
+        return f"{sum(v.walks for v in self.verdicts)}/{n} walk, {falls}/{n} fall"
 
     @property
     def mean_return(self) -> float:
@@ -117,7 +132,11 @@ def evaluate(
             if tracked:
                 right.append(bool(info["foot_contacts"][0]))
         if tracked:
-            verdicts.append(walk_verdict(x_start, info["x_position"], np.array(right), criteria))
+            verdicts.append(
+                walk_verdict(
+                    x_start, info["x_position"], np.array(right), criteria, fell=bool(terminated)
+                )
+            )
     return EvalResult(returns, lengths, verdicts if len(verdicts) == episodes else None)
 
 
@@ -180,7 +199,7 @@ def board_return(run_dir, episodes: int = BOARD_EPISODES) -> dict:
     config = read_run_config(run_dir)
     key = {"policy_step": policy_step(run_dir, "best"), "episodes": episodes,
            "env": to_jsonable(config.env),
-           "board_seed": BOARD_SEED}  # fmt: skip
+           "board_seed": BOARD_SEED, "verdict": VERDICT_VERSION}  # fmt: skip
     path = run_dir / BOARD_FILE
     if path.is_file():
         cached = json.loads(path.read_text())
@@ -193,7 +212,8 @@ def board_return(run_dir, episodes: int = BOARD_EPISODES) -> dict:
     finally:
         env.close()
     out = {**key, "mean_return": result.mean_return, "returns": result.returns.tolist(),
-           "walks": result.walks_fraction, "mean_length": result.mean_length}  # fmt: skip
+           "walks": result.walks_fraction, "time_limit": result.time_limit_fraction,
+           "mean_length": result.mean_length}  # fmt: skip
     path.write_text(json.dumps(out, indent=1) + "\n")
     return out
 
@@ -240,6 +260,7 @@ def evaluate_run(
         "mean_length": result.mean_length,
         "returns": result.returns.tolist(),
         "walks": None if result.verdicts is None else [v.walks for v in result.verdicts],
+        "fell": None if result.verdicts is None else [v.fell for v in result.verdicts],
         "displacement": (
             None if result.verdicts is None else [v.displacement for v in result.verdicts]
         ),

@@ -82,6 +82,7 @@ EVAL_COLUMNS = [
     "walks",
     "mean_displacement",
     "mean_right_heel_strikes",
+    "time_limit",
     "wall_time",
 ]
 TRAIN_COLUMNS = [
@@ -570,6 +571,8 @@ class Trainer:
                 "walks": _blank_nan(result.walks_fraction),
                 "mean_displacement": _blank_nan(result.mean_displacement),
                 "mean_right_heel_strikes": _blank_nan(result.mean_right_heel_strikes),
+                # fraction of episodes that reached the time limit (the rest fell)
+                "time_limit": _blank_nan(result.time_limit_fraction),
                 "wall_time": self.wall_time(),
             },
         )

@@ -20,7 +20,7 @@ from bipedbench.rewards.default import DEFAULT_TERMS
 from bipedbench.robots.atlas import ATLAS, ATLAS_TASK
 from tests.conftest import BACKEND_NAMES
 
-ATLAS_IDS = [bipedbench.env_id("atlas", b) for b in BACKEND_NAMES]
+ATLAS_IDS = [bipedbench.env_id("atlas", b, "v0") for b in BACKEND_NAMES]  # v1: test_atlas_v1.py
 
 
 def _random_rollout(env, seed: int, steps: int) -> tuple[np.ndarray, np.ndarray]:

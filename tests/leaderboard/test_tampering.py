@@ -444,9 +444,10 @@ def test_the_board_survives_any_mix_of_archives(archive, tmp_path):
         CASES[case][0](archive, subs / f"d{i}-bad.zip")
     text = build(subs, tmp_path / "site", episodes=EPISODES).read_text()
     tables, rejected = text.split("## Rejected")
-    assert "b-honest.zip: seeds: holds weights already on the board in a-injection.zip" in rejected
+    first = "which entered the board first"
+    assert f"b-honest.zip: seeds: holds weights of a-injection.zip, {first}" in rejected
     assert "c-same-again.zip: identical to b-honest.zip (listed once)" in rejected
-    assert "e-relabelled.zip: seeds: holds weights already on the board" in rejected
+    assert "e-relabelled.zip: seeds: holds weights of a-injection.zip" in rejected
     for i, case in enumerate(bad):
         line = next(x for x in rejected.splitlines() if x.startswith(f"- d{i}-bad.zip: "))
         assert CASES[case][1].replace("|", "\\|").replace("<", "&lt;") in line, line

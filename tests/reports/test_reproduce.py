@@ -262,7 +262,7 @@ def test_reproduce_paper_on_atlas_resumes_after_a_kill(tmp_path):
     assert f"resuming: {specs[0].run_dir}" in done.stdout
     assert all(run_state(s) == "finished" for s in specs)
     config = (specs[0].run_dir / "config.json").read_text()
-    assert '"gym_id": "bipedbench/Atlas-mujoco-v0"' in config
+    assert '"gym_id": "bipedbench/Atlas-mujoco-v1"' in config
     assert '"min_right_heel_strikes": 3' in config, "Atlas' walking thresholds are recorded"
     report = (root / "report" / "report.md").read_text()
-    assert "bipedbench/Atlas-mujoco-v0" in report and "| 3117.75 ± 337.90" in report
+    assert "bipedbench/Atlas-mujoco-v1" in report and "| 3117.75 ± 337.90" in report

@@ -160,7 +160,7 @@ def test_cli_run_reports_walking_next_to_the_return(tmp_path):
     assert "0% of its episodes walk" in result.output
     # Not a terminal: the run dir first, then one line per evaluation instead of a bar.
     assert result.output.index(f"Run directory: {out}") < result.output.index("step 300/300: ")
-    assert "0/2 walk; best" in result.output
+    assert "0/2 walk, 2/2 fall; best" in result.output
     config = json.loads((out / "config.json").read_text())
     assert config["run"]["reward"] == "paper"
     (evaluation,) = rows(out / "evaluations.csv")

@@ -1,0 +1,248 @@
+"""The board for its users and its maintainer (issue 34): every run a user can make goes
+through ``submit`` and ``verify`` with the CLI's defaults; a copy never displaces the
+original; one archive has bounds; a rebuild measures only what changed."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+import torch
+from safetensors.torch import load as load_st
+from safetensors.torch import save as save_st
+from typer.testing import CliRunner
+
+from bipedbench.cli import app
+from bipedbench.leaderboard import build as build_module
+from bipedbench.leaderboard import verify as verify_module
+from bipedbench.leaderboard.archive import SubmissionError
+from bipedbench.leaderboard.build import build, load_entries
+from bipedbench.leaderboard.verify import MAX_SEEDS, verify
+from tests.leaderboard.conftest import rewrite
+
+runner = CliRunner()
+RUNS = Path(__file__).resolve().parents[2] / "benchmarks" / "runs"
+EPISODES = 3  # board builds in these tests (the protocol's 100 are for the verify tests)
+
+
+def _cli(*args: str) -> str:
+    result = runner.invoke(app, list(args))
+    assert result.exit_code == 0, result.output
+    return result.output
+
+
+def _submit_and_verify(runs: list[Path], tmp_path: Path, *verify_args: str) -> dict:
+    """``bipedbench submit RUN... -o sub.zip`` then ``bipedbench leaderboard verify sub.zip``
+    (its defaults unless told); the submission's JSON."""
+    out = tmp_path / "sub.zip"
+    _cli("submit", *map(str, runs), "-o", str(out))
+    text = _cli("leaderboard", "verify", str(out), *verify_args)
+    assert "verified" in text, text
+    return json.loads(zipfile.ZipFile(out).read("submission.json"))
+
+
+#: (robot, backend, env version or None for the latest): runs made with every default of
+#: `bipedbench run` but a short budget (so --threads auto, the default).
+USER_RUNS = [("walker2d", "mujoco", None), ("walker2d", "pybullet", "v1"),
+             ("atlas", "mujoco", "v0"), ("atlas", "pybullet", None)]  # fmt: skip
+
+
+@pytest.mark.parametrize(("robot", "backend", "version"), USER_RUNS)
+def test_a_run_with_the_cli_defaults_submits_and_verifies(tmp_path, robot, backend, version):
+    args = ["run", "--robot", robot, "--backend", backend, "--agent", "td3", "--steps", "300"]
+    args += ["--no-progress", "--out", str(tmp_path / "run")]
+    if version:
+        args += ["--env-version", version]
+    _cli(*args)
+    saved = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert saved["threads"] == "auto", "the default, which submit used to write as is"
+    sub = _submit_and_verify([tmp_path / "run"], tmp_path)
+    threads = sub["hardware"]["threads"]
+    assert isinstance(threads, int) and threads >= 1, "the count the run used"
+    assert sub["env"]["robot"] == robot and sub["env"]["backend"] == backend
+
+
+def test_the_main_job_submits_and_verifies(tmp_path):
+    """`bipedbench run --backend pybullet --agent atd3_rnn` (the README's main job) with every
+    default but --steps, then submit and verify with theirs."""
+    run = tmp_path / "main"
+    _cli("run", "--backend", "pybullet", "--agent", "atd3_rnn", "--steps", "300",
+         "--no-progress", "--out", str(run))  # fmt: skip
+    sub = _submit_and_verify([run], tmp_path)
+    assert sub["agent"]["name"] == "atd3_rnn" and sub["env"]["id"].endswith("pybullet-v2")
+
+
+def test_explicit_threads_a_resumed_run_and_batched_seeds_submit_and_verify(tmp_path):
+    base = ["--agent", "td3", "--hidden-sizes", "8,8", "--eval-episodes", "2", "--no-progress"]
+    _cli("run", *base, "--threads", "1", "--steps", "300", "--out", str(tmp_path / "one"))
+    assert _submit_and_verify([tmp_path / "one"], tmp_path)["hardware"]["threads"] == 1
+    # a run resumed to a larger budget
+    _cli("run", *base, "--steps", "300", "--out", str(tmp_path / "resumed"))
+    _cli("run", "--resume", str(tmp_path / "resumed"), "--steps", "450", "--no-progress")
+    assert _submit_and_verify([tmp_path / "resumed"], tmp_path)["steps"] == 450
+    # seeds trained side by side in one process
+    _cli("run", *base, "--seeds", "2", "--steps", "300", "--out", str(tmp_path / "batched"))
+    runs = sorted(p.parent for p in (tmp_path / "batched").rglob("summary.json"))
+    assert len(runs) == 2
+    assert [s["seed"] for s in _submit_and_verify(runs, tmp_path)["seeds"]] == [0, 1]
+
+
+@pytest.mark.parametrize("run", ["atlas-pilot-v0/td3_rd-mujoco-s0", "paper-v1/atd3_rnn_gait/s0"])
+def test_a_committed_run_with_only_its_actor_submits_and_verifies(tmp_path, run):
+    """Committed runs keep best_policy.safetensors (no best_policy.pt): it is what is
+    submitted. (Verified here on 3 board episodes per table; the 100 of the protocol are
+    in RESULTS, "Leaderboard".)"""
+    assert not (RUNS / run / "best_policy.pt").exists()
+    sub = _submit_and_verify([RUNS / run], tmp_path, "--episodes", "3")
+    actor = load_st(zipfile.ZipFile(tmp_path / "sub.zip").read(sub["seeds"][0]["weights"]))
+    committed = load_st((RUNS / run / "best_policy.safetensors").read_bytes())
+    assert actor.keys() == committed.keys()
+    assert all(torch.equal(actor[k], committed[k]) for k in actor)
+
+
+def test_an_archive_of_an_earlier_release_still_verifies(archive, tmp_path):
+    """Before this release `submit` wrote the run's `--threads` as given: "auto"."""
+    old = rewrite(archive, tmp_path / "old.zip",
+                  edit_json=lambda j: j["hardware"].update(threads="auto"))  # fmt: skip
+    verify(old, episodes=2)
+    subs = tmp_path / "subs"
+    subs.mkdir()
+    (subs / "old.zip").write_bytes(old.read_bytes())
+    assert "threads: auto" in build(subs, tmp_path / "site", episodes=EPISODES).read_text()
+
+
+def _git(cwd: Path, *args: str) -> None:
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=cwd,
+                   check=True, capture_output=True)  # fmt: skip
+
+
+def test_the_original_keeps_its_place_whatever_the_copy_is_called(archive, tmp_path):
+    """The archive that entered the board's repository first stays; a later copy of its
+    weights (another name that sorts first, another description, method name, claims) is
+    rejected and names the original."""
+    subs = tmp_path / "board" / "submissions"
+    subs.mkdir(parents=True)
+    _git(tmp_path / "board", "init", "-q")
+    (subs / "z-original.zip").write_bytes(archive.read_bytes())
+    _git(tmp_path / "board", "add", ".")
+    _git(tmp_path / "board", "commit", "-q", "-m", "the original")
+
+    def restyle(j):
+        j["method"] = {"description": "my own method", "link": ""}
+        j["agent"]["name"] = "td3"
+        for s in j["seeds"]:
+            s["wall_time"] = 1.0
+
+    rewrite(archive, subs / "a-copy.zip", edit_json=restyle)
+    time.sleep(1.1)  # a later commit
+    _git(tmp_path / "board", "add", ".")
+    _git(tmp_path / "board", "commit", "-q", "-m", "a copy")
+    (subs / "0-pending.zip").write_bytes(
+        rewrite(archive, tmp_path / "p.zip",
+                edit_json=lambda j: j["method"].update(description="p")).read_bytes()
+    )  # fmt: skip
+    order = [a.path.name for a in build_module.arrivals(subs)]
+    assert order == ["z-original.zip", "a-copy.zip", "0-pending.zip"]
+    entries, rejected = load_entries(subs, episodes=EPISODES)
+    assert {e.file for e in entries} == {"z-original.zip"}
+    assert any(r.startswith("a-copy.zip: seeds: holds weights of z-original.zip") for r in rejected)
+    assert any(r.startswith("0-pending.zip: seeds: holds weights of z-original.zip")
+               for r in rejected)  # fmt: skip
+
+
+def _with_seeds(archive: Path, dst: Path, n: int) -> Path:
+    """The honest archive grown to ``n`` seeds, each with distinct weights."""
+
+    def grow(files):
+        base = load_st(files["seed0.safetensors"])
+        for i in range(2, n):
+            tensors = {k: v.clone() for k, v in base.items()}
+            first = next(iter(tensors))
+            tensors[first].view(-1)[0] += i * 1e-3
+            files[f"seed{i}.safetensors"] = save_st(tensors)
+
+    def seeds(j):
+        for i in range(2, n):
+            entry = dict(j["seeds"][0], seed=i, weights=f"seed{i}.safetensors", robustness=None)
+            j["seeds"].append(entry)
+
+    return rewrite(archive, dst, edit_json=seeds, edit_files=grow, fix_hashes=True)
+
+
+def test_an_archive_over_its_bounds_is_rejected_before_any_episode(archive, tmp_path, monkeypatch):
+    def no_episode(*args, **kwargs):
+        raise AssertionError("an episode ran")
+
+    monkeypatch.setattr(verify_module, "_measure", no_episode)
+    many = _with_seeds(archive, tmp_path / "many.zip", MAX_SEEDS + 1)
+    with pytest.raises(SubmissionError, match=f"bounds: {MAX_SEEDS + 1} seeds; an archive holds"):
+        verify(many)
+    ten = _with_seeds(archive, tmp_path / "ten.zip", MAX_SEEDS)
+    with pytest.raises(SubmissionError, match="bounds: 10 seeds × 2 table env"):
+        verify(ten, episodes=101)  # 10 × 2 × 101 episodes: over the cap of 2000
+    result = runner.invoke(app, ["leaderboard", "verify", str(many)])
+    assert result.exit_code != 0 and "11 seeds" in result.output
+
+
+def test_the_archive_time_budget_bounds_all_its_measurements(archive):
+    with pytest.raises(SubmissionError, match="ran past its total budget"):
+        verify(archive, episodes=50, archive_budget=0.05)
+
+
+def test_a_rebuild_measures_only_what_changed(archive, tmp_path, monkeypatch):
+    subs, site = tmp_path / "subs", tmp_path / "site"
+    subs.mkdir()
+    (subs / "a.zip").write_bytes(archive.read_bytes())
+    cold = build(subs, site, episodes=EPISODES).read_text()
+    cache = site / build_module.CACHE_DIR
+    assert len(list(cache.glob("*.json"))) == 1
+    calls = []
+    real = build_module.verify
+    monkeypatch.setattr(build_module, "verify", lambda *a, **k: calls.append(a) or real(*a, **k))
+    assert build(subs, site, episodes=EPISODES).read_text() == cold and calls == []
+    # a new archive is measured, the cached one is not
+    rewrite(archive, subs / "b.zip", edit_json=lambda j: j["method"].update(description="b"),
+            edit_files=lambda f: f.update(_perturbed(f)), fix_hashes=True)  # fmt: skip
+    build(subs, site, episodes=EPISODES)
+    assert [Path(a[0]).name for a in calls] == ["b.zip"]
+    # another protocol, a cache file that does not parse, or --no-cache: measured anew
+    calls.clear()
+    monkeypatch.setattr(verify_module, "PROTOCOL_VERSION", verify_module.PROTOCOL_VERSION + 1)
+    build(subs, site, episodes=EPISODES)
+    assert sorted(Path(a[0]).name for a in calls) == ["a.zip", "b.zip"]
+    calls.clear()
+    next(cache.glob("*.json")).write_text("{not json")
+    build(subs, site, episodes=EPISODES)
+    assert len(calls) == 1
+    calls.clear()
+    _cli("leaderboard", "build", "--submissions", str(subs), "--out", str(site),
+         "--episodes", str(EPISODES), "--no-cache")  # fmt: skip
+    assert len(calls) == 2
+
+
+def test_nothing_a_submitter_sends_is_a_cache_entry(archive, tmp_path):
+    """The cache lives in the builder's output; a forged 'verification' beside the archives
+    is not read."""
+    subs, site = tmp_path / "subs", tmp_path / "site"
+    subs.mkdir()
+    (subs / "a.zip").write_bytes(archive.read_bytes())
+    forged = {"key": verify_module.protocol_key(EPISODES), "entries": [], "weights": []}
+    (subs / build_module.CACHE_DIR).mkdir()
+    for name in ("a.zip.json", "verifications.json"):
+        (subs / name).write_text(json.dumps(forged))
+    entries, rejected = load_entries(subs, episodes=EPISODES, cache=site / "verifications")
+    assert len(entries) == 2 and not rejected  # measured: the v2 and v1 tables
+
+
+def _perturbed(files: dict[str, bytes]) -> dict[str, bytes]:
+    out = {}
+    for name, data in files.items():
+        tensors = load_st(data)
+        first = next(iter(tensors))
+        tensors[first].view(-1)[0] += 0.5
+        out[name] = save_st(tensors)
+    return out
