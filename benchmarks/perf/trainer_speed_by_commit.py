@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 from benchmarks.lib.results_file import update_results
+from bipedbench.training.provenance import cpu_line
 
 ROOT = Path(__file__).resolve().parents[2]
 START, END = "<!-- trainer_speed_by_commit:start -->", "<!-- trainer_speed_by_commit:end -->"
@@ -79,21 +80,6 @@ def _has_env_version(tree: Path) -> bool:
     return "env_version" in source.read_text()
 
 
-def _cpu() -> str:
-    """The CPU's name with its family and model (a VM's name alone can hide which it is)."""
-    fields: dict[str, str] = {}
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            key, _, value = line.partition(":")
-            fields.setdefault(key.strip(), value.strip())
-    except OSError:
-        return platform.processor() or platform.machine()
-    return (
-        f"{fields.get('model name', '?')} (family {fields.get('cpu family', '?')} model "
-        f"{fields.get('model', '?')})"
-    )
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--commits", default="WORKTREE", help="comma-separated; WORKTREE = this")
@@ -128,7 +114,7 @@ def main() -> None:
         f"Command: `python -m benchmarks.perf.trainer_speed_by_commit --commits {args.commits} "
         f"--rounds {args.rounds} --steps {args.steps} --start-steps {args.start_steps} "
         "--write` (TD3 on r^d, Walker2d-mujoco-v0, seed 0, 1 torch thread, one subprocess per "
-        f"run, ABBA order). Machine: {_cpu()}, "
+        f"run, ABBA order). Machine: {cpu_line()}, "
         f"{os.cpu_count()} CPUs, load average {load[0]:.2f} at the start; Python "
         f"{platform.python_version()}. `WORKTREE` is the commit of this section.",
         "",

@@ -1,10 +1,11 @@
-"""Where a run came from: package versions and the git commit of the source tree, recorded
-in every run's ``config.json``."""
+"""Where a run came from: package versions, the git commit of the source tree and the CPU,
+recorded in every run's ``config.json``."""
 
 from __future__ import annotations
 
 import contextlib
 import importlib.metadata
+import os
 import platform
 import subprocess
 from pathlib import Path
@@ -33,4 +34,34 @@ def environment_info() -> dict[str, Any]:
             )
             if dirty.stdout.strip():
                 commit += "-dirty"
-    return {"versions": versions, "git_commit": commit}
+    return {"versions": versions, "git_commit": commit, "cpu": cpu_fingerprint()}
+
+
+#: The instruction-set extensions that change which float32 kernels torch and the simulators
+#: run: CPUs alike in these (and in family, model, stepping) round alike.
+ISA_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512bw", "avx512_vnni",
+             "avx512_bf16", "amx_tile", "amx_bf16")  # fmt: skip
+
+
+def cpu_fingerprint() -> str:
+    """The CPU's name, family/model/stepping, ISA extensions and count (a virtual machine's
+    name alone, e.g. "AMD EPYC", is the same on CPUs that round differently and differ 3× in
+    speed)."""
+    fields: dict[str, str] = {}
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                fields.setdefault(key.strip(), value.strip())
+    except OSError:
+        return f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs"
+    flags = set(fields.get("flags", "").split())
+    isa = " ".join(f for f in ISA_FLAGS if f in flags)
+    name, family = fields.get("model name", "?"), fields.get("cpu family", "?")
+    model, stepping = fields.get("model", "?"), fields.get("stepping", "?")
+    return f"{name} | family {family} model {model} stepping {stepping} | {isa}"
+
+
+def cpu_line() -> str:
+    """:func:`cpu_fingerprint` with the CPU count, for a results file."""
+    return f"{cpu_fingerprint()} | {os.cpu_count()} CPUs"

@@ -60,7 +60,8 @@ def test_a_run_with_the_cli_defaults_submits_and_verifies(tmp_path, robot, backe
     _cli(*args)
     saved = json.loads((tmp_path / "run" / "config.json").read_text())
     assert saved["threads"] == "auto", "the default, which submit used to write as is"
-    sub = _submit_and_verify([tmp_path / "run"], tmp_path)
+    # verify's 100 default episodes: the main job's test below
+    sub = _submit_and_verify([tmp_path / "run"], tmp_path, "--episodes", "5")
     threads = sub["hardware"]["threads"]
     assert isinstance(threads, int) and threads >= 1, "the count the run used"
     assert sub["env"]["robot"] == robot and sub["env"]["backend"] == backend
@@ -78,17 +79,18 @@ def test_the_main_job_submits_and_verifies(tmp_path):
 
 def test_explicit_threads_a_resumed_run_and_batched_seeds_submit_and_verify(tmp_path):
     base = ["--agent", "td3", "--hidden-sizes", "8,8", "--eval-episodes", "2", "--no-progress"]
+    few = ("--episodes", "5")
     _cli("run", *base, "--threads", "1", "--steps", "300", "--out", str(tmp_path / "one"))
-    assert _submit_and_verify([tmp_path / "one"], tmp_path)["hardware"]["threads"] == 1
+    assert _submit_and_verify([tmp_path / "one"], tmp_path, *few)["hardware"]["threads"] == 1
     # a run resumed to a larger budget
     _cli("run", *base, "--steps", "300", "--out", str(tmp_path / "resumed"))
     _cli("run", "--resume", str(tmp_path / "resumed"), "--steps", "450", "--no-progress")
-    assert _submit_and_verify([tmp_path / "resumed"], tmp_path)["steps"] == 450
+    assert _submit_and_verify([tmp_path / "resumed"], tmp_path, *few)["steps"] == 450
     # seeds trained side by side in one process
     _cli("run", *base, "--seeds", "2", "--steps", "300", "--out", str(tmp_path / "batched"))
     runs = sorted(p.parent for p in (tmp_path / "batched").rglob("summary.json"))
     assert len(runs) == 2
-    assert [s["seed"] for s in _submit_and_verify(runs, tmp_path)["seeds"]] == [0, 1]
+    assert [s["seed"] for s in _submit_and_verify(runs, tmp_path, *few)["seeds"]] == [0, 1]
 
 
 @pytest.mark.parametrize("run", ["atlas-pilot-v0/td3_rd-mujoco-s0", "paper-v1/atd3_rnn_gait/s0"])

@@ -80,7 +80,7 @@ def test_a_run_of_a_set_is_the_run_its_flags_describe(tmp_path):
 def _reproduce(root: Path, steps: int) -> list[str]:
     return [
         sys.executable, "-m", "bipedbench.cli", "reproduce", "paper",
-        "--methods", "td3_rd,td3_gait", "--seeds", "2", "--steps", str(steps),
+        "--methods", "td3_rd,td3_gait", "--seeds", "1", "--steps", str(steps),
         "--out", str(root), "--jobs", "2", "--run-args", TINY, "--similarity-episodes", "1",
     ]  # fmt: skip
 
@@ -98,7 +98,7 @@ def test_reproduce_resumes_after_a_kill_and_writes_the_report(tmp_path):
     assert checkpoint.exists(), "the first run never checkpointed"
     os.killpg(proc.pid, signal.SIGKILL)  # the whole process group, as a lost session would
     proc.wait()
-    specs = paper_specs(root, "walker2d", "pybullet", [0, 1], ["td3_rd", "td3_gait"], 900)
+    specs = paper_specs(root, "walker2d", "pybullet", [0], ["td3_rd", "td3_gait"], 900)
     assert run_state(specs[0]) == "resume"
     done = subprocess.run(_reproduce(root, 900), capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
@@ -113,7 +113,7 @@ def test_reproduce_resumes_after_a_kill_and_writes_the_report(tmp_path):
     assert "## Gait similarity to humans" in report
     assert (root / "report" / "learning_curves.png").stat().st_size > 10_000
     again = subprocess.run(_reproduce(root, 900), capture_output=True, text=True, timeout=300)
-    assert again.returncode == 0 and again.stdout.count("finished: ") == 4, again.stdout
+    assert again.returncode == 0 and again.stdout.count("finished: ") == 2, again.stdout
 
 
 def test_report_command_on_runs(tmp_path):

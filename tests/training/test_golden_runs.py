@@ -16,6 +16,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from bipedbench.training.provenance import cpu_fingerprint
+
 GOLDEN = Path(__file__).resolve().parents[1] / "data" / "golden_runs"
 AGENTS = ("td3", "atd3", "atd3_rnn")
 BACKENDS = ("mujoco", "pybullet")
@@ -25,29 +27,7 @@ ARGS = ["--robot", "walker2d", "--steps", "600", "--start-steps", "300", "--eval
         "--seed", "3"]  # fmt: skip
 
 
-#: The instruction-set extensions that change which float32 kernels torch and the simulators
-#: run: CPUs alike in these (and in family, model, stepping) round alike.
-ISA_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512bw", "avx512_vnni",
-             "avx512_bf16", "amx_tile", "amx_bf16")  # fmt: skip
-
-
-def cpu_model() -> str:
-    """The CPU's name, family/model/stepping and ISA extensions (a virtual machine's name
-    alone, e.g. "AMD EPYC", is the same on CPUs that round differently)."""
-    fields: dict[str, str] = {}
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            key, _, value = line.partition(":")
-            fields.setdefault(key.strip(), value.strip())
-    except OSError:
-        import platform
-
-        return platform.processor() or platform.machine()
-    flags = set(fields.get("flags", "").split())
-    isa = " ".join(f for f in ISA_FLAGS if f in flags)
-    name, family = fields.get("model name", "?"), fields.get("cpu family", "?")
-    model, stepping = fields.get("model", "?"), fields.get("stepping", "?")
-    return f"{name} | family {family} model {model} stepping {stepping} | {isa}"
+cpu_model = cpu_fingerprint  # the fingerprint every run's config.json records
 
 
 def _rows(path: Path) -> list[dict[str, str]]:

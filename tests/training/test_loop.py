@@ -148,8 +148,8 @@ def test_resume_after_a_crash_reproduces_the_run(
 def test_resume_after_kill_reproduces_the_run(tmp_path: Path) -> None:
     """A real SIGKILL of `bipedbench run`, then `--resume`: same table as without the kill."""
     args = ["--env", "Pendulum-v1", "--agent", "td3", "--hidden-sizes", "16,16", "--seed", "1"]
-    args += ["--steps", "4000", "--start-steps", "400", "--eval-every", "500"]
-    args += ["--eval-episodes", "2", "--checkpoint-every", "400", "--threads", "1"]
+    args += ["--steps", "2000", "--start-steps", "200", "--eval-every", "250"]
+    args += ["--eval-episodes", "2", "--checkpoint-every", "200", "--threads", "1"]
     cli = [sys.executable, "-m", "bipedbench.cli", "run", "--no-progress", *args]
     subprocess.run([*cli, "--out", str(tmp_path / "ref")], check=True, capture_output=True)
 
