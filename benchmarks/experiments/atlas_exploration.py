@@ -15,15 +15,17 @@ import gymnasium as gym
 import numpy as np
 
 import bipedbench
-from bipedbench.rollout import make_policy
+from bipedbench.rollouts.rollout import make_policy
 
 START = "<!-- atlas_exploration:start -->"
 END = "<!-- atlas_exploration:end -->"
 
 
-def episode(backend: str, sigma: float, seed: int, vmax: float | None) -> tuple[int, float]:
+def episode(
+    backend: str, sigma: float, seed: int, vmax: float | None, version: str = "v0"
+) -> tuple[int, float]:
     """(length, return) of one held-pose episode under noise σ, targets limited to vmax."""
-    env = gym.make(bipedbench.env_id("atlas", backend))
+    env = gym.make(bipedbench.env_id("atlas", backend, version))
     try:
         base = env.unwrapped
         lo, hi = np.array(base.robot.joint_ranges()).T
@@ -50,8 +52,12 @@ def main() -> None:
     parser.add_argument("--sigmas", type=float, nargs="+", default=[0.0, 0.05, 0.1, 0.2])
     parser.add_argument("--vmax", type=float, nargs="*", default=[5.0],
                         help="Rate limits to try besides none, rad/s.")  # fmt: skip
-    parser.add_argument("--write", action="store_true", help="Update benchmarks/RESULTS.md.")
+    parser.add_argument("--version", default="v0", help="Atlas env version (v1: the servos).")
+    parser.add_argument("--write", action="store_true", help="Update benchmarks/results/.")
     args = parser.parse_args()
+    start, end = (START, END) if args.version == "v0" else (
+        START.replace(":start", f"_{args.version}:start"),
+        END.replace(":end", f"_{args.version}:end"))  # fmt: skip
     lines = ["| simulator | targets | σ | episode length, mean (seeds) | return, mean |",
              "|---|---|---:|---|---:|"]  # fmt: skip
     for backend in ("mujoco", "pybullet"):
@@ -59,7 +65,7 @@ def main() -> None:
             for sigma in args.sigmas:
                 if vmax is not None and sigma == 0.0:
                     continue
-                runs = [episode(backend, sigma, s, vmax) for s in range(args.seeds)]
+                runs = [episode(backend, sigma, s, vmax, args.version) for s in range(args.seeds)]
                 lengths = [n for n, _ in runs]
                 how = "as given" if vmax is None else f"≤ {vmax:g} rad/s"
                 lines.append(
@@ -74,16 +80,18 @@ def main() -> None:
         vmax = " ".join(f"{v:g}" for v in args.vmax)
         sigmas = " ".join(f"{s:g}" for s in args.sigmas)
         section = (
-            f"{START}\n## Atlas under exploration noise: how long the held reset pose stands\n\n"
+            f"{start}\n## Atlas under exploration noise: how long the held reset pose stands"
+            f"{'' if args.version == 'v0' else f' (Atlas-{args.version})'}\n\n"
             f"Command: `python -m benchmarks.experiments.atlas_exploration --seeds {args.seeds} "
-            f"--sigmas {sigmas} --vmax {vmax} --write`. Atlas-*-v0, the reset pose held as "
+            f"--sigmas {sigmas} --vmax {vmax} --version {args.version} --write`. "
+            f"Atlas-*-{args.version}, the reset pose held as "
             "constant targets plus N(0, σ) on every action entry (normalised, as TD3's "
             f"exploration adds it; the paper's Atlas σ is 0.2), 1000 steps of 4 ms at most; "
             "'targets ≤ v rad/s': the commanded targets move "
             "towards the noisy ones at most that fast (a position motor with a speed limit, "
-            f"as Webots' are).\n\n{table}\n{END}"
+            f"as Webots' are).\n\n{table}\n{end}"
         )
-        print(f"wrote {update_results(section, START, END)}")
+        print(f"wrote {update_results(section, start, end)}")
 
 
 if __name__ == "__main__":

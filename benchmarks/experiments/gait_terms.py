@@ -12,7 +12,7 @@ import argparse
 from pathlib import Path
 
 from bipedbench.backends import BACKENDS
-from bipedbench.rollout import gait_analysis, make_env, run_rollout
+from bipedbench.rollouts.rollout import gait_analysis, make_env, run_rollout
 from bipedbench.training.evaluation import load_run_policy
 from bipedbench.training.runs import read_run_config
 

@@ -11,8 +11,8 @@ push's force spread over the same duration); PyBullet at the env's own settings 
 
 from __future__ import annotations
 
-from bipedbench.robustness import mujoco_push_momentum as mujoco_momentum
-from bipedbench.robustness import pybullet_push_momentum as pybullet_momentum
+from bipedbench.experiments.robustness import mujoco_push_momentum as mujoco_momentum
+from bipedbench.experiments.robustness import pybullet_push_momentum as pybullet_momentum
 
 IMPULSES = (5.0, 10.0, 15.0, 30.0, 60.0)
 DIVISIONS = (1, 10, 100)

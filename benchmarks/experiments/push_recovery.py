@@ -1,7 +1,8 @@
 """Push recovery: the largest push a trained policy survives in ≥ 8 of 10 episodes.
 
 For each backend and direction, a bisection over the impulse (N s along ±x on the torso at
-control step 200, ``bipedbench.robustness.PUSH_STEP``) between 0 and ``--high``; each probe is
+control step 200, ``bipedbench.experiments.robustness.PUSH_STEP``) between 0 and
+``--high``; each probe is
 10 deterministic episodes, and one survives when it does not fall before its end::
 
     python -m benchmarks.experiments.push_recovery RUN_DIR [--write]
@@ -13,7 +14,7 @@ import argparse
 from pathlib import Path
 
 from benchmarks.lib.results_file import update_results
-from bipedbench.robustness import PUSH_STEP, push_recovery
+from bipedbench.experiments.robustness import PUSH_STEP, push_recovery
 
 START, END = "<!-- push_recovery:start -->", "<!-- push_recovery:end -->"
 

@@ -1,5 +1,5 @@
 """Live parity of ``bipedbench/Walker2d-pybullet-v2`` with Roboschool's walker: the table
-(the machinery is :mod:`bipedbench.roboschool_parity`, which says what it needs)::
+(the machinery is :mod:`bipedbench.envs.roboschool_parity`, which says what it needs)::
 
     python -m benchmarks.experiments.roboschool_parity --write
 
@@ -15,7 +15,7 @@ import platform
 
 import numpy as np
 
-from bipedbench.roboschool_parity import (
+from bipedbench.envs.roboschool_parity import (
     BIPEDBENCH_ID,
     POLICIES,
     ROBOSCHOOL_ID,

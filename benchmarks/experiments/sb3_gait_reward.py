@@ -3,7 +3,7 @@
 Trains SB3's TD3 with bipedbench's TD3 protocol (the paper's: batch 100, γ 0.99, lr 1e-3,
 τ 0.005, policy delay 2, target noise 0.2 clipped at 0.5, 400-300 nets, 10,000 random steps,
 N(0, 0.1) exploration, as many updates as each episode had steps, at its end) on
-``bipedbench.wrappers.GaitReward`` — the paper's gait reward as a Gymnasium wrapper, its
+``bipedbench.envs.wrappers.GaitReward`` — the paper's gait reward as a Gymnasium wrapper, its
 end-of-gait corrections paid on the step where the gait ends — and evaluates it every 5,000
 steps like a bipedbench run: 10 deterministic episodes of the env's own reward (r^d) with the
 suite's evaluation seeds, and each episode's ``walks`` verdict. ``evaluations.csv`` has the
@@ -35,8 +35,8 @@ import torch
 
 import bipedbench
 from benchmarks.lib.sb3_protocol import sb3_td3
+from bipedbench.envs.wrappers import GaitReward
 from bipedbench.training.evaluation import evaluate
-from bipedbench.wrappers import GaitReward
 
 
 class SB3Policy:

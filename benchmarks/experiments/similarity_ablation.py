@@ -36,7 +36,7 @@ def measures() -> dict:
 def episodes_of(run: Path, n: int):
     import gymnasium as gym  # noqa: F401
 
-    from bipedbench.rollout import run_rollout
+    from bipedbench.rollouts.rollout import run_rollout
     from bipedbench.training.environment import make_env
     from bipedbench.training.evaluation import load_run_policy
     from bipedbench.training.runs import run_env

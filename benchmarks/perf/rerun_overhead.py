@@ -1,7 +1,7 @@
 """How much rerun logging slows an evaluation episode, per backend.
 
 Times one episode of a deterministic policy without logging (the plain env loop) and with
-it (:func:`bipedbench.rerun_log.log_rollout`: recording every step, then writing the
+it (:func:`bipedbench.rollouts.rerun_log.log_rollout`: recording every step, then writing the
 ``.rrd``), alternating rounds, median reported. Two episode kinds: the episode as the env
 ends it (``hold`` policy, seed 0: the Walker2d falls after ~60–140 steps) and a full-length
 1000-step episode (termination ignored, standing in for a policy that walks to the time limit).
@@ -25,8 +25,8 @@ import gymnasium as gym
 import numpy as np
 
 from benchmarks.lib.results_file import update_results
-from bipedbench.rerun_log import log_rollout
-from bipedbench.rollout import make_env, make_policy, run_rollout
+from bipedbench.rollouts.rerun_log import log_rollout
+from bipedbench.rollouts.rollout import make_env, make_policy, run_rollout
 
 START, END = "<!-- rerun_overhead:start -->", "<!-- rerun_overhead:end -->"
 HEADING = "## Rerun logging overhead"

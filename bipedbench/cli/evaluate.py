@@ -1,9 +1,9 @@
 """``bipedbench eval``, ``analyze``, ``robustness`` and ``rollout``: a trained policy
 re-scored, compared with human gait, perturbed, or recorded. The work is the library's
 (:func:`~bipedbench.training.evaluation.evaluate_run`,
-:func:`~bipedbench.run_analysis.analyze_run`,
-:func:`~bipedbench.robustness.robustness_of_run`,
-:func:`~bipedbench.recording.record_rollouts`)."""
+:func:`~bipedbench.experiments.run_analysis.analyze_run`,
+:func:`~bipedbench.experiments.robustness.robustness_of_run`,
+:func:`~bipedbench.experiments.recording.record_rollouts`)."""
 
 from __future__ import annotations
 
@@ -86,7 +86,7 @@ def analyze(
 ) -> None:
     """Gait similarity to humans of a run's policy (the paper's cosine, DTW, Fréchet,
     cadence, step length, speed); writes gait_similarity.json and gait_curves.png."""
-    from bipedbench.run_analysis import analyze_run
+    from bipedbench.experiments.run_analysis import analyze_run
 
     if measure not in ("suite", "authors"):
         raise fail(f"--measure must be suite or authors, got {measure!r}")
@@ -123,7 +123,7 @@ def robustness(
         str,
         typer.Option(
             help="standard (= standard-v2), standard-v1, or a TOML file with a [perturbations] "
-            "table (bipedbench/robustness.py: SUITES)."
+            "table (bipedbench/experiments/robustness.py: SUITES)."
         ),
     ] = "standard",
     backends: Annotated[
@@ -137,9 +137,9 @@ def robustness(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """The run's best policy under a grid of perturbations on both simulators: robustness.csv,
-    robustness.md, robustness.png and the robustness score (bipedbench/robustness.py). A
+    robustness.md, robustness.png and the robustness score (bipedbench/experiments/robustness.py). A
     killed suite resumes where it stopped when run again with the same arguments."""
-    from bipedbench.robustness import robustness_of_run
+    from bipedbench.experiments.robustness import robustness_of_run
 
     try:
         with _cell_progress(progress) as (on_start, on_cell):
@@ -153,8 +153,9 @@ def robustness(
 
 @contextlib.contextmanager
 def _cell_progress(enabled: bool) -> Iterator[tuple[Any, Any]]:
-    """Yields ``(on_start, on_cell)`` for :func:`bipedbench.robustness.run_suite`: a rich bar
-    over the suite's cells with the time left, or a line per resumed suite without a bar."""
+    """Yields ``(on_start, on_cell)`` for
+    :func:`bipedbench.experiments.robustness.run_suite`: a rich bar over the suite's cells
+    with the time left, or a line per resumed suite without a bar."""
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -219,8 +220,8 @@ def rollout(
 ) -> None:
     """Run a policy deterministically and log its rollouts to a rerun .rrd file (and, with
     --video, film the first episode)."""
-    from bipedbench.recording import RolloutInputError, record_rollouts
-    from bipedbench.rerun_log import spawn_viewer
+    from bipedbench.experiments.recording import RolloutInputError, record_rollouts
+    from bipedbench.rollouts.rerun_log import spawn_viewer
 
     try:
         done = record_rollouts(run_dir_or_checkpoint, backend, robot, episodes, rrd, seed,

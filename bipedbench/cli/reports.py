@@ -1,6 +1,8 @@
 """``bipedbench report``, ``reproduce paper`` and ``sweep``: tables of runs, and run sets
-executed resumably. The work is the library's (:func:`~bipedbench.run_analysis.report_runs`,
-:func:`~bipedbench.reproduce.reproduce_paper`, :func:`~bipedbench.reproduce.run_sweep`)."""
+executed resumably. The work is the library's
+(:func:`~bipedbench.experiments.run_analysis.report_runs`,
+:func:`~bipedbench.experiments.reproduce.reproduce_paper`,
+:func:`~bipedbench.experiments.reproduce.run_sweep`)."""
 
 from __future__ import annotations
 
@@ -35,7 +37,7 @@ def report(
 ) -> None:
     """Reward table (the paper's statistic, IQM + 95 % CI, walking seeds), learning curves
     and optionally gait similarity and the board return, as report.md + PNGs."""
-    from bipedbench.run_analysis import report_runs
+    from bipedbench.experiments.run_analysis import report_runs
 
     try:
         path = report_runs(run_dirs, out, similarity, episodes, board_episodes)
@@ -81,7 +83,7 @@ def reproduce_paper(
         BackendName | None,
         typer.Option(
             help="Simulator (default: the robot's table's, Walker2d pybullet, Atlas mujoco; "
-            "why: bipedbench/reproduce.py)."
+            "why: bipedbench/experiments/reproduce.py)."
         ),
     ] = None,
     seeds: Annotated[
@@ -117,7 +119,7 @@ def reproduce_paper(
 ) -> None:
     """Run the paper's table (TD3 + r^d, TD3/ATD3/ATD3_RNN + r^d + r̂^g) at its budget, resumably
     (finished runs are skipped, killed ones resumed), then write ROOT/report/report.md."""
-    from bipedbench.reproduce import Execution, reproduce_paper
+    from bipedbench.experiments.reproduce import Execution, reproduce_paper
 
     try:
         path = reproduce_paper(
@@ -165,7 +167,7 @@ def sweep(
     """Run a grid (agents × rewards × backends × robots × seeds) as ROOT/<config>/s<seed> run
     directories, resumably (finished runs skipped, killed ones resumed), then write
     ROOT/report/report.md."""
-    from bipedbench.reproduce import Execution, load_grid, run_sweep
+    from bipedbench.experiments.reproduce import Execution, load_grid, run_sweep
 
     def split(text: str) -> list[str]:
         return [t.strip() for t in text.split(",") if t.strip()]

@@ -20,12 +20,12 @@ import gymnasium as gym
 import numpy as np
 
 from bipedbench.backends import BACKENDS, make_backend
+from bipedbench.envs.perturbations import Perturbation
+from bipedbench.envs.task import ACTION_DIM, OBS_CLIP, OBS_DIM, WalkTask
 from bipedbench.interface import BipedState, Snapshot
-from bipedbench.perturbations import Perturbation
 from bipedbench.rewards.default import DEFAULT_TERMS
 from bipedbench.robots.description import torque_limit
 from bipedbench.robots.registry import ROBOTS
-from bipedbench.task import ACTION_DIM, OBS_CLIP, OBS_DIM, WalkTask
 
 _REWARD_KEYS = tuple(f"reward_{t}" for t in DEFAULT_TERMS)
 
@@ -85,13 +85,13 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
       ``obs[11]``, ``obs[16]``, ``obs[17]`` are negated), so that policies and numbers
       carry over from pybullet_envs.
 
-    ``perturbation`` (every id): a :class:`bipedbench.perturbations.Perturbation` or a dict
+    ``perturbation`` (every id): a :class:`bipedbench.envs.perturbations.Perturbation` or a dict
     of its fields — mass, torso mass, friction, motor strength and joint damping scales, a
     floor slope (gravity tilted), pushes on the torso at given steps, observation and action
     noise, action latency; see that module. The default changes nothing.
 
     ``reward`` (every id): a training reward spec (``"paper"``, ``"paper_rd"``, …) applied by
-    :class:`bipedbench.wrappers.GaitReward`; ``info`` keeps r^d's terms.
+    :class:`bipedbench.envs.wrappers.GaitReward`; ``info`` keeps r^d's terms.
 
     ``render_mode="rgb_array"`` (every id): ``render()`` returns a 640 × 480 side view that
     tracks the robot, one frame per control step (``metadata["render_fps"]``). MuJoCo draws
@@ -456,9 +456,23 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
         if self._closed:
             raise RuntimeError("this env is closed; make a new one (gymnasium.make)")
         x = float(self.state.torso_pos[0]) if self._state is not None else 0.0
-        height = float(self.robot.root.pos[2])
-        target = np.array([x, 0.0, 0.7 * height])
-        return self.backend.render(640, 480, target, 2.5 * height, -10.0)
+        top = self._robot_top()
+        # the whole robot, feet to head, with a margin (Atlas' head is 0.9 m above its root)
+        target = np.array([x, 0.0, 0.45 * top])
+        return self.backend.render(640, 480, target, 1.9 * top + 0.5, -10.0)
+
+    def _robot_top(self) -> float:
+        """The highest body frame of the robot in its reset pose, + 0.15 m (a head's or a
+        torso's reach above its frame); computed once."""
+        if getattr(self, "_top", None) is None:
+            self._top = self.robot.root.pos[2] + 0.15
+            if hasattr(self.backend, "link_poses"):
+                snapshot = self.backend.snapshot()
+                self.backend.reset(np.asarray(self.task.config.reset_joint_pos, float))
+                frames = self.backend.link_poses()
+                self.backend.restore(snapshot)
+                self._top = max(float(p[2]) for p, _ in frames.values()) + 0.15
+        return self._top
 
     def snapshot(self) -> EnvSnapshot:
         """An exact copy of the current state (simulator and task); see :meth:`restore`."""
@@ -541,7 +555,7 @@ def make(
     **model_kwargs: Any,
 ) -> gym.Env:
     """The entry point of every registered id: a :class:`BipedEnv`, wrapped in
-    :class:`bipedbench.wrappers.GaitReward` when ``reward`` names a training reward spec
+    :class:`bipedbench.envs.wrappers.GaitReward` when ``reward`` names a training reward spec
     (``gym.make(id, reward="paper")``; the env's ``info`` terms stay r^d).
 
     ``registered`` is the id's (robot, backend, version): kwargs that contradict it
@@ -557,7 +571,7 @@ def make(
     env = BipedEnv(robot, backend, version, **model_kwargs)
     if reward is None:
         return env
-    from bipedbench.wrappers import GaitReward
+    from bipedbench.envs.wrappers import GaitReward
 
     try:
         return GaitReward(env, reward)

@@ -11,8 +11,8 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from bipedbench.rerun_log import check_writable, write_rrd
-from bipedbench.rollout import Episode, Policy, make_env, make_policy, run_rollout
+from bipedbench.rollouts.rerun_log import check_writable, write_rrd
+from bipedbench.rollouts.rollout import Episode, Policy, make_env, make_policy, run_rollout
 from bipedbench.training.config import EnvConfig
 from bipedbench.training.environment import make_env as make_config_env
 from bipedbench.training.evaluation import load_run_policy
@@ -74,7 +74,7 @@ def record_rollouts(
             if out is not None:
                 check_writable(out)
         if video is not None:
-            from bipedbench.video import check_video_path
+            from bipedbench.rollouts.video import check_video_path
 
             check_video_path(video)
         if source is None:
@@ -90,7 +90,7 @@ def record_rollouts(
         )
         write_rrd(eps, env.unwrapped.robot, rrd)
         if png is not None:
-            from bipedbench.rollout_plot import plot_rollout
+            from bipedbench.rollouts.rollout_plot import plot_rollout
 
             plot_rollout(eps[0], env.unwrapped.robot, png)
     finally:
@@ -112,7 +112,7 @@ def film(
 ) -> None:
     """The first episode again (deterministic: the same seed, the same policy), rendered
     to ``video``."""
-    from bipedbench.video import record_episode, write_video
+    from bipedbench.rollouts.video import record_episode, write_video
 
     if trained is None:
         env = make_env(robot, backend, render_mode="rgb_array")

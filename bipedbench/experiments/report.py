@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from bipedbench import paper
 from bipedbench.analysis.gait_similarity import JOINTS, POINTS, GaitSimilarity, resample
+from bipedbench.experiments import paper
 from bipedbench.figures import pyplot as _pyplot
 from bipedbench.figures import save as _save
 
@@ -447,7 +447,7 @@ def robustness_md(runs: list[RunRecord]) -> str:
     simulator it trained on, its suite and score, its unperturbed return on each simulator,
     and per perturbation the mean retained return over the levels (vs the same simulator's
     unperturbed return)."""
-    from bipedbench.robustness import suite_of
+    from bipedbench.experiments.robustness import suite_of
 
     results = []
     for run in runs:
@@ -481,7 +481,8 @@ def robustness_md(runs: list[RunRecord]) -> str:
     return "\n".join(lines) + (
         f"\n\nEach cell: {' / '.join(backends)}. Per perturbation, the mean retained return "
         "over its levels, against the same simulator's unperturbed return; the score is "
-        "`bipedbench robustness`'s (bipedbench/robustness.py): retained return against the "
+        "`bipedbench robustness`'s (bipedbench/experiments/robustness.py): retained return "
+        "against the "
         "unperturbed return on the simulator the run trained on, so the other simulator's "
         "loss counts. Scores on different suites are not comparable."
     )

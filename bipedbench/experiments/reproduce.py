@@ -26,7 +26,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from bipedbench import paper
+from bipedbench.experiments import paper
 from bipedbench.training.checkpoint import write_json
 from bipedbench.training.config import ConfigError, EnvConfig, RunConfig, TrainConfig, from_dict
 
@@ -465,7 +465,7 @@ def reproduce_paper(
     """``bipedbench reproduce paper``: the paper's table for ``robot`` (on ``backend``,
     default :data:`DEFAULT_BACKEND`), executed resumably, then ``ROOT/report`` with the gait
     similarity of every run; returns report.md's path."""
-    from bipedbench.run_analysis import report_runs
+    from bipedbench.experiments.run_analysis import report_runs
 
     backend = backend or DEFAULT_BACKEND[robot]
     specs = paper_specs(root, robot, backend, seeds or list(range(5)), methods, steps,
@@ -485,7 +485,7 @@ def run_sweep(
 ) -> Path:
     """``bipedbench sweep``: every combination of ``axes`` (:data:`GRID_AXES`) × ``seeds``,
     executed resumably, then ``ROOT/report``; returns report.md's path."""
-    from bipedbench.run_analysis import report_runs
+    from bipedbench.experiments.run_analysis import report_runs
 
     specs = grid_specs(root, *(list(axes[k]) for k in GRID_AXES), seeds, steps, overrides)
     execute_run_set(specs, execution, echo)

@@ -2,7 +2,7 @@
 
 A **suite** is a grid: perturbation → levels (a named, versioned suite of :data:`SUITES`,
 or a TOML file with one ``name = [levels]`` line per perturbation under ``[perturbations]``,
-names as in :class:`bipedbench.perturbations.Perturbation`, plus ``push`` for an impulse in
+names as in :class:`bipedbench.envs.perturbations.Perturbation`, plus ``push`` for an impulse in
 N s at :data:`PUSH_STEP`). Every cell — (backend, perturbation, level), and the unperturbed cell of
 each backend — is evaluated exactly like ``bipedbench eval``: the run's best policy, ``episodes``
 deterministic episodes of Σ r^d with the suite's fixed evaluation seeds, so the unperturbed cell
@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bipedbench.perturbations import Perturbation
+from bipedbench.envs.perturbations import Perturbation
 
 if TYPE_CHECKING:
     from bipedbench.agents.common import Agent

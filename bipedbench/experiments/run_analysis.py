@@ -53,8 +53,8 @@ def analyze_run(
     :class:`~bipedbench.analysis.gait_similarity.GaitSimilarity` and the curves' PNG."""
     from bipedbench.analysis.authors_similarity import AUTHORS, similarity
     from bipedbench.analysis.gait_similarity import gait_similarity, load_human_gait
-    from bipedbench.report import plot_gait_curves
-    from bipedbench.rollout import run_rollout
+    from bipedbench.experiments.report import plot_gait_curves
+    from bipedbench.rollouts.rollout import run_rollout
     from bipedbench.training.environment import make_env
     from bipedbench.training.evaluation import load_run_policy
     from bipedbench.training.runs import run_env
@@ -122,7 +122,7 @@ def report_runs(
     """``report.md`` and the figures of ``run_dirs`` in ``out``; with ``similarity`` each
     run's gait analysis (:func:`similarities`), with ``board_episodes`` each best policy on
     the board's episodes (:func:`bipedbench.training.evaluation.board_return`)."""
-    from bipedbench.report import write_report
+    from bipedbench.experiments.report import write_report
     from bipedbench.training.evaluation import board_return
 
     sims = similarities(run_dirs, episodes) if similarity else None

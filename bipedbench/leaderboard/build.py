@@ -40,10 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-from bipedbench import paper
+from bipedbench.experiments import paper
+from bipedbench.experiments.robustness import suite_of
 from bipedbench.leaderboard.archive import MAX_ARCHIVE, SubmissionError, sha256
 from bipedbench.leaderboard.verify import Verified, verify
-from bipedbench.robustness import suite_of
 from bipedbench.training.evaluation import BOARD_EPISODES, BOARD_SEED
 
 

@@ -338,7 +338,7 @@ def _valid_claim(claim: Any) -> bool:
     """Whether a robustness claim says how it was measured (a grid of known perturbations
     at valid levels, known simulators, episodes, seed): otherwise it is shown as absent."""
     from bipedbench.backends import BACKENDS
-    from bipedbench.robustness import check_grid
+    from bipedbench.experiments.robustness import check_grid
 
     if not claim or any(k not in claim for k in ("grid", "backends", "seed", "episodes")):
         return False
@@ -359,7 +359,7 @@ def _rerun_robustness(
     """The seed's robustness grid re-run with its policy; rejects a claim whose score is off
     by more than :data:`ROBUSTNESS_TOLERANCE`, or that does not say how it was measured."""
     from bipedbench.backends import BACKENDS
-    from bipedbench.robustness import check_grid, suite_cells
+    from bipedbench.experiments.robustness import check_grid, suite_cells
     from bipedbench.training.config import EnvConfig
 
     claim = seed["robustness"]

@@ -58,7 +58,7 @@ from bipedbench.robots.description import (
     Sphere,
     quat_from_z_to,
 )
-from bipedbench.rollout import (
+from bipedbench.rollouts.rollout import (
     OBS_LABELS,
     Episode,
     GaitAnalysis,

@@ -2,8 +2,8 @@
 
 Core only (no simulator code): link poses come from the backend's ``link_poses()``, every
 other quantity from the env's state, observation and ``info``. The recorded
-:class:`Episode` is what :mod:`bipedbench.rerun_log` writes to ``.rrd`` and
-:func:`bipedbench.rollout_plot.plot_rollout` draws.
+:class:`Episode` is what :mod:`bipedbench.rollouts.rerun_log` writes to ``.rrd`` and
+:func:`bipedbench.rollouts.rollout_plot.plot_rollout` draws.
 
 Indexing: frame ``t = 0`` is the state after ``reset``; frame ``t ≥ 1`` the state after the
 ``t``-th ``env.step``. Per-frame arrays have ``T + 1`` rows, per-transition arrays (actions,
@@ -19,8 +19,8 @@ from typing import Any, Protocol, runtime_checkable
 import gymnasium as gym
 import numpy as np
 
+from bipedbench.envs.task import ACTION_DIM
 from bipedbench.rewards.default import DEFAULT_TERMS
-from bipedbench.task import ACTION_DIM
 
 #: Short labels of the 22 observation entries (layout of ``bipedbench.BipedEnv``).
 OBS_LABELS: tuple[str, ...] = (

@@ -1,6 +1,6 @@
 """A static picture of a rollout: stick-figure snapshots of the link poses and joint curves.
 
-Drawn from the same :class:`~bipedbench.rollout.Episode` that goes into the ``.rrd``, for
+Drawn from the same :class:`~bipedbench.rollouts.rollout.Episode` that goes into the ``.rrd``, for
 READMEs and reports (headless: matplotlib's Agg backend). Every collision primitive of the
 robot description is projected onto the sagittal (x–z) plane, so it works for any robot.
 """
@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from bipedbench.robots.description import Box, Capsule, Cylinder, RobotDescription, Sphere
-from bipedbench.rollout import Episode
+from bipedbench.rollouts.rollout import Episode
 
 
 def _rotate(quat_wxyz: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -48,7 +48,7 @@ def plot_rollout(
 ) -> Path:
     """Writes a PNG: ``snapshots`` poses evenly spread over the episode, and joint angles."""
     from bipedbench.figures import pyplot, save
-    from bipedbench.rerun_log import body_colors
+    from bipedbench.rollouts.rerun_log import body_colors
 
     plt = pyplot()
 

@@ -603,7 +603,7 @@ class Trainer:
 
     def _log_rerun(self, step: int) -> None:
         """One rerun recording of the best policy's first evaluation episode."""
-        from bipedbench.rerun_log import log_rollout
+        from bipedbench.rollouts.rerun_log import log_rollout
         from bipedbench.training.evaluation import EVAL_STREAM, AgentPolicy
 
         (self.run_dir / "rerun").mkdir(exist_ok=True)

@@ -131,7 +131,7 @@ def test_the_authors_measure_by_hand_on_a_recorded_episode():
     step as the authors' code does, against :func:`similarity`."""
     from bipedbench.analysis.gait_similarity import load_human_gait
     from bipedbench.analysis.gait_similarity import resample as linear
-    from bipedbench.rollout import run_rollout
+    from bipedbench.rollouts.rollout import run_rollout
     from bipedbench.training.evaluation import load_run_policy
 
     env = gym.make("bipedbench/Walker2d-pybullet-v1")

@@ -11,7 +11,7 @@ import pytest
 
 import bipedbench  # noqa: F401
 from bipedbench.analysis.walking import WalkCriteria, criteria_for, criteria_for_env, walk_verdict
-from bipedbench.rollout import make_policy
+from bipedbench.rollouts.rollout import make_policy
 
 RUNS = Path(__file__).resolve().parents[2] / "benchmarks" / "runs"
 

@@ -312,7 +312,7 @@ def test_applied_torques_follow_the_pd_law_and_effort_limits(backend):
 def test_the_built_in_hold_policy_holds_the_reset_pose(make_env, env_id):
     """`bipedbench rollout --policy hold`: constant targets at the pose the episode starts
     in, which stand (the current-angle feedback it once was sinks and falls at ≈ 1.5 s)."""
-    from bipedbench.rollout import make_policy
+    from bipedbench.rollouts.rollout import make_policy
 
     env = make_env(env_id)
     policy = make_policy("hold")

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import bipedbench  # noqa: F401
-from bipedbench.perturbations import Perturbation
+from bipedbench.envs.perturbations import Perturbation
 from tests.conftest import BACKEND_NAMES
 
 WALKER = {b: f"bipedbench/Walker2d-{b}-v2" for b in BACKEND_NAMES}
@@ -162,7 +162,7 @@ def test_a_strong_push_gains_momentum_error_from_the_time_step_not_from_the_push
     Euler step at the env's 4.1 ms then does not conserve the robot's linear momentum (≈ 25 N s
     along x and ≈ −31 N s along z one control step later). The error is the integrator's: it
     shrinks with the time step, to the exact impulse and no vertical momentum."""
-    from bipedbench.robustness import mujoco_push_momentum as mujoco_momentum
+    from bipedbench.experiments.robustness import mujoco_push_momentum as mujoco_momentum
 
     coarse, fine = mujoco_momentum(30.0, 1), mujoco_momentum(30.0, 100)
     assert abs(coarse[0] - 30.0) > 3.0 and abs(coarse[1]) > 20.0
@@ -232,7 +232,7 @@ def test_the_validator_rejects_each_bad_value_in_one_line(case):
     ],
 )
 def test_toml_suites_go_through_the_same_validator(tmp_path, toml, message):
-    from bipedbench.robustness import load_suite
+    from bipedbench.experiments.robustness import load_suite
 
     path = tmp_path / "suite.toml"
     path.write_text(f"[perturbations]\n{toml}\n")

@@ -241,14 +241,14 @@ def test_run_records_the_env_version_and_kwargs(tmp_path):
 
 
 def _parity_module():
-    from bipedbench import roboschool_parity
+    from bipedbench.envs import roboschool_parity
 
     return roboschool_parity
 
 
 def _roboschool_missing() -> str | None:
     if importlib.util.find_spec("gym") is None:
-        return "gym 0.23.1 is not installed (bipedbench/roboschool_parity.py: install lines)"
+        return "gym 0.23.1 is not installed (bipedbench/envs/roboschool_parity.py: install lines)"
     return _parity_module().roboschool_available()
 
 

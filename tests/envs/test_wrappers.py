@@ -11,9 +11,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import bipedbench  # noqa: F401
+from bipedbench.envs.wrappers import GaitReward
 from bipedbench.rewards.gait import gait_rewards
 from bipedbench.rewards.spec import parse_reward_spec
-from bipedbench.wrappers import GaitReward
 
 PERIOD = 40
 

@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 from bipedbench.cli import app
 from bipedbench.cli.train import run_flag_overrides
-from bipedbench.reproduce import Job, job_command, paper_specs, run_config, run_state
+from bipedbench.experiments.reproduce import Job, job_command, paper_specs, run_config, run_state
 from bipedbench.training.config import parse_seeds, read_config_file
 
 TINY = "--start-steps 150 --eval-every 150 --eval-episodes 1 --hidden-sizes 8,8"
@@ -138,7 +138,7 @@ def test_report_command_on_runs(tmp_path):
     assert mujoco_row.endswith("| 1592.06 ± 578.32 (PyBullet) |")
     assert pybullet_row.endswith("| 1592.06 ± 578.32 |")
     # The similarity table names the simulator when the runs are on more than one.
-    from bipedbench.report import _similarity_md, read_run
+    from bipedbench.experiments.report import _similarity_md, read_run
 
     joints = {k: {"cosine": 0.5, "dtw_deg": 3.0} for k in ("hip", "knee", "ankle")}
     data = {"joints": joints, "score": 0.5, "cadence_steps_per_min": 100.0, "speed_m_per_s": 1.2}
@@ -236,7 +236,7 @@ def test_ray_sweep_finishes_every_run_after_a_worker_is_killed(tmp_path):
 def test_reproduce_paper_on_atlas_resumes_after_a_kill(tmp_path):
     """The Atlas table from a fresh clone: its default simulator, the paper's 1M-step budget
     unless told, resumed after a kill, reported (the paper's Atlas column as reference)."""
-    from bipedbench.reproduce import DEFAULT_BACKEND
+    from bipedbench.experiments.reproduce import DEFAULT_BACKEND
 
     assert DEFAULT_BACKEND["atlas"] == "mujoco"
     assert paper_specs(tmp_path, "atlas", "mujoco", [0])[0].steps == 1_000_000

@@ -9,7 +9,7 @@ import pytest
 from typer.testing import CliRunner
 
 from bipedbench.cli import app
-from bipedbench.robustness import (
+from bipedbench.experiments.robustness import (
     STANDARD,
     SUITES,
     grid_name,
@@ -90,8 +90,8 @@ def test_standard_v2_pushes_deliver_their_impulse(backend):
     step later, at the env's own time step (zero gravity, from rest); standard-v1's 30 N s
     does not (the integrator error of benchmarks/experiments/push_momentum.py), which is why
     v2 exists."""
-    from bipedbench.robustness import mujoco_push_momentum as mujoco_momentum
-    from bipedbench.robustness import pybullet_push_momentum as pybullet_momentum
+    from bipedbench.experiments.robustness import mujoco_push_momentum as mujoco_momentum
+    from bipedbench.experiments.robustness import pybullet_push_momentum as pybullet_momentum
 
     momentum = (lambda j: mujoco_momentum(j, 1)) if backend == "mujoco" else pybullet_momentum
     for level in {abs(x) for x in SUITES["standard-v2"]["push"]}:
@@ -112,7 +112,7 @@ def test_suites_and_cells_are_checked(tmp_path):
 
 
 def test_push_recovery_bisects_between_a_pass_and_a_fail(trained):
-    from bipedbench.robustness import push_recovery
+    from bipedbench.experiments.robustness import push_recovery
 
     r = push_recovery(trained, "mujoco", "backward", episodes=2, need=2, high=50.0, iterations=2)
     # An untrained policy falls long before the push at step 200: nothing passes.
@@ -127,7 +127,7 @@ def test_a_killed_suite_resumes_where_it_stopped(trained, tmp_path):
     """Cells are appended to robustness/cells.partial.jsonl as they finish; run again with
     the same arguments, the suite reuses them and gives what an uninterrupted run gives. A
     partial file of other arguments is not reused, and none is left at the end."""
-    from bipedbench.robustness import PARTIAL, run_suite
+    from bipedbench.experiments.robustness import PARTIAL, run_suite
 
     suite = tmp_path / "suite.toml"
     suite.write_text("[perturbations]\nmass_scale = [1.2]\npush = [30.0]\n")
@@ -164,7 +164,7 @@ def test_report_shows_each_runs_robustness(trained, tmp_path):
     unperturbed return on each simulator and the retained return per perturbation."""
     import shutil
 
-    from bipedbench.report import write_report
+    from bipedbench.experiments.report import write_report
 
     run = tmp_path / "run"
     shutil.copytree(trained, run)

@@ -298,8 +298,8 @@ def test_the_board_renders_in_headless_chromium(board, tmp_path):
 def test_the_robustness_column_names_the_suite_and_never_averages_across_suites():
     import numpy as np
 
+    from bipedbench.experiments.robustness import SUITES, suite_of
     from bipedbench.leaderboard.build import Entry, _robustness
-    from bipedbench.robustness import SUITES, suite_of
 
     assert suite_of({"grid": SUITES["standard-v1"]}) == "standard-v1"
     assert suite_of({"grid": {"mass_scale": [1.2]}}) == "custom"

@@ -13,10 +13,10 @@ from rerun.chunk import RrdReader
 from typer.testing import CliRunner
 
 from bipedbench.cli import app
-from bipedbench.rerun_log import log_rollout, write_rrd
 from bipedbench.rewards.default import DEFAULT_TERMS
 from bipedbench.robots.registry import ROBOTS
-from bipedbench.rollout import make_env, make_policy, run_rollout
+from bipedbench.rollouts.rerun_log import log_rollout, write_rrd
+from bipedbench.rollouts.rollout import make_env, make_policy, run_rollout
 from bipedbench.training.evaluation import load_run_policy
 from tests.conftest import BACKEND_NAMES
 

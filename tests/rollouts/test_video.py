@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from bipedbench.cli import app
-from bipedbench.video import check_video_path
+from bipedbench.rollouts.video import check_video_path
 
 runner = CliRunner()
 

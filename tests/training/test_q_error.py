@@ -191,7 +191,7 @@ def test_run_with_q_error_writes_q_error_csv_and_the_summary(tmp_path):
     summary = json.loads((tmp_path / "run" / "summary.json").read_text())
     expected = np.mean([abs(float(r["normalised_error"])) for r in measured])
     assert summary["q_error_last_50k"] == pytest.approx(expected)
-    from bipedbench.report import write_report
+    from bipedbench.experiments.report import write_report
 
     report = write_report([tmp_path / "run"], tmp_path / "report").read_text()
     assert "## Q-value error" in report and "| TD3 + r^d | 0 | 2 | 20 |" in report
@@ -294,8 +294,8 @@ def test_a_resumed_q_error_run_measures_what_the_uninterrupted_run_does(
 
 def test_every_paper_method_has_a_report_label():
     """The Q-value-error runs of ATD3 and ATD3_RNN (on r^d) are paper methods too."""
-    from bipedbench.paper import ALL_METHODS
-    from bipedbench.report import method_label
+    from bipedbench.experiments.paper import ALL_METHODS
+    from bipedbench.experiments.report import method_label
 
     assert method_label("atd3", "paper_rd") == "ATD3 + r^d"
     assert method_label("atd3_rnn", "paper_rd") == "ATD3_RNN + r^d"
