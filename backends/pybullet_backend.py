@@ -114,7 +114,8 @@ SETTINGS: dict[str, PyBulletSettings] = {
     "roboschool-mjcf": dataclasses.replace(_ROBOSCHOOL, importer_layout=True),
     # Atlas v1 (servos): each servo is a velocity constraint of the solver, and with 5
     # iterations the held standing pose creeps (the ankles drift under half their torque
-    # limit) and falls at step 906; with 20 it stands the whole episode (RESULTS, Atlas v1).
+    # limit) and falls at step 906; with 20 it stands the whole episode
+    # (benchmarks/results/atlas.md, "Atlas v1").
     "webots": PyBulletSettings(solver_iterations=20),
 }
 

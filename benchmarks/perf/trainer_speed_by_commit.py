@@ -34,6 +34,7 @@ from bipedbench.training.provenance import cpu_line
 
 ROOT = Path(__file__).resolve().parents[2]
 START, END = "<!-- trainer_speed_by_commit:start -->", "<!-- trainer_speed_by_commit:end -->"
+ENV_START, ENV_END = "<!-- env_speed_by_commit:start -->", "<!-- env_speed_by_commit:end -->"
 
 
 def checkout(commit: str, into: Path) -> Path:
@@ -80,14 +81,46 @@ def _has_env_version(tree: Path) -> bool:
     return "env_version" in source.read_text()
 
 
+ENV_PROBE = """
+import sys, time
+import gymnasium as gym
+import numpy as np
+import bipedbench
+env = gym.make("bipedbench/Walker2d-mujoco-v0")
+actions = np.random.default_rng(0).uniform(-1, 1, (int(sys.argv[1]), 6))
+env.reset(seed=0)
+t0 = time.perf_counter()
+for a in actions:
+    _, _, terminated, truncated, _ = env.step(a)
+    if terminated or truncated:
+        env.reset()
+print(len(actions) / (time.perf_counter() - t0))
+"""
+
+
+def env_run(tree: Path, steps: int) -> tuple[float, float]:
+    """(wall seconds, env steps/s) of ``steps`` random-action steps of Walker2d-mujoco-v0 with
+    ``tree``'s code, in a subprocess (the env every commit has; resets included)."""
+    env = {**os.environ, "PYTHONPATH": str(tree)}
+    if tree == ROOT:
+        env.pop("PYTHONPATH")
+    t0 = time.perf_counter()
+    done = subprocess.run([sys.executable, "-c", ENV_PROBE, str(steps)], cwd=tree, env=env,
+                          check=True, capture_output=True, text=True)  # fmt: skip
+    return time.perf_counter() - t0, float(done.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--commits", default="WORKTREE", help="comma-separated; WORKTREE = this")
     parser.add_argument("--rounds", type=int, default=2)
     parser.add_argument("--steps", type=int, default=6_000)
     parser.add_argument("--start-steps", type=int, default=1_000)
-    parser.add_argument("--write", action="store_true", help="replace the RESULTS.md section")
+    parser.add_argument("--what", choices=("trainer", "env"), default="trainer",
+                        help="env: the env step alone (--steps random actions)")  # fmt: skip
+    parser.add_argument("--write", action="store_true", help="replace the results section")
     args = parser.parse_args()
+    start, end = (START, END) if args.what == "trainer" else (ENV_START, ENV_END)
     commits = args.commits.split(",")
     load = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
@@ -98,27 +131,40 @@ def main() -> None:
                 order = commits if r % 2 == 0 else commits[::-1]
                 for c in order:
                     out = Path(tmp) / f"run-{c}-{r}"
-                    results[c].append(one_run(trees[c], args.steps, args.start_steps, out))
+                    if args.what == "env":
+                        results[c].append(env_run(trees[c], args.steps))
+                    else:
+                        results[c].append(one_run(trees[c], args.steps, args.start_steps, out))
                     print(f"round {r}: {c}: {results[c][-1][0]:.1f} s, "
-                          f"{results[c][-1][1]:.1f} learning steps/s", flush=True)  # fmt: skip
+                          f"{results[c][-1][1]:.1f} steps/s", flush=True)  # fmt: skip
         finally:
             for c, tree in trees.items():
                 if c != "WORKTREE":
                     subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
                                     str(tree)], check=False)  # fmt: skip
     base = statistics.median(s for _, s in results[commits[0]])
+    what = (
+        "## Trainer speed by commit: the same TD3 run with each commit's code"
+        if args.what == "trainer"
+        else "## Env step speed by commit: Walker2d-mujoco-v0 with each commit's code"
+    )
+    how = (
+        "TD3 on r^d, Walker2d-mujoco-v0, seed 0, 1 torch thread"
+        if args.what == "trainer"
+        else f"{args.steps:,} random-action steps of Walker2d-mujoco-v0, resets included"
+    )
     lines = [
-        START,
-        "## Trainer speed by commit: the same TD3 run with each commit's code",
+        start,
+        what,
         "",
-        f"Command: `python -m benchmarks.perf.trainer_speed_by_commit --commits {args.commits} "
-        f"--rounds {args.rounds} --steps {args.steps} --start-steps {args.start_steps} "
-        "--write` (TD3 on r^d, Walker2d-mujoco-v0, seed 0, 1 torch thread, one subprocess per "
-        f"run, ABBA order). Machine: {cpu_line()}, "
-        f"{os.cpu_count()} CPUs, load average {load[0]:.2f} at the start; Python "
+        f"Command: `python -m benchmarks.perf.trainer_speed_by_commit --what {args.what} "
+        f"--commits {args.commits} --rounds {args.rounds} --steps {args.steps} "
+        f"--start-steps {args.start_steps} --write` ({how}, one subprocess per run, ABBA "
+        f"order). Machine: {cpu_line()}, load average {load[0]:.2f} at the start; Python "
         f"{platform.python_version()}. `WORKTREE` is the commit of this section.",
         "",
-        f"| commit | wall time (s, median of {args.rounds}) | learning steps/s (median) | "
+        f"| commit | wall time (s, median of {args.rounds}) | "
+        f"{'learning steps/s' if args.what == 'trainer' else 'env steps/s'} (median) | "
         f"× {commits[0]} | each round (steps/s) |",
         "|---|---:|---:|---:|---|",
     ]
@@ -127,11 +173,11 @@ def main() -> None:
         rate = statistics.median(s for _, s in results[c])
         each = ", ".join(f"{s:.1f}" for _, s in results[c])
         lines.append(f"| {c} | {wall:.1f} | {rate:.1f} | {rate / base:.2f}× | {each} |")
-    lines.append(END)
+    lines.append(end)
     section = "\n".join(lines) + "\n"
     print(section)
     if args.write:
-        update_results(section, START, END)
+        update_results(section, start, end)
 
 
 if __name__ == "__main__":

@@ -37,8 +37,8 @@ Atlas (L = 0.870 m, 1000 steps of 4 ms = 4 s): 4.31 m, 3 right heel strikes and 
 ≥ 1.08 m/s on average (Froude number ≈ 0.14, a human's normal walk; the paper's Atlas runs at
 ≈ 2.85 m/s) with a gait cycle under 1.3 s. Standing (no displacement, no strike) fails it, and
 so does falling: a TD3 pilot policy that shuffled 3.1 m forward in 1.7 s before falling
-(RESULTS, "Atlas pilot") does not walk. The thresholds are recorded with every result (a
-run's ``config.json``, ``walk_criteria``) and are never tuned per run.
+(benchmarks/results/atlas.md, "Atlas pilot") does not walk. The thresholds are recorded with
+every result (a run's ``config.json``, ``walk_criteria``) and are never tuned per run.
 """
 
 from __future__ import annotations

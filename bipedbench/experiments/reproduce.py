@@ -36,7 +36,8 @@ State = Literal["finished", "resume", "new"]
 #: paper's own (Roboschool's walker). Atlas (the paper's was Webots, which bipedbench does not
 #: have): MuJoCo — its Atlas env steps 2.4× faster than PyBullet's (8.7k against 3.6k steps/s,
 #: RESULTS "Atlas stability"), has no 100 rad/s joint-speed cap, and in the learnability pilot
-#: (TD3 + r^d, same seed and budget) it learned faster (RESULTS, "Atlas pilot").
+#: (TD3 + r^d, same seed and budget) it learned faster (benchmarks/results/atlas.md,
+#: "Atlas pilot").
 DEFAULT_BACKEND = {"walker2d": "pybullet", "atlas": "mujoco"}
 
 

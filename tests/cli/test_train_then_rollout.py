@@ -8,7 +8,7 @@ import json
 from typer.testing import CliRunner
 
 from bipedbench.cli import app
-from tests.recording.test_rerun_log import read_rrd
+from tests.rollouts.test_rerun_log import read_rrd
 
 
 def test_train_eval_and_rollout_on_the_other_backend(tmp_path):

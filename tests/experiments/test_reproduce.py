@@ -146,7 +146,13 @@ def test_report_command_on_runs(tmp_path):
     mixed = _similarity_md(runs, {d: data for d in dirs}, "walker2d")
     assert "| seed | trained on |" in mixed and "| TD3 + r^d | 2 | pybullet | 0.500 |" in mixed
     same = _similarity_md(runs[:2], {d: data for d in dirs}, "walker2d")
-    assert "trained on" not in same and "| TD3 + r^d | 1 | 0.500 |" in same
+    assert "trained on" not in same and "| TD3 + r^d | 1 | 0.500 | — |" in same
+    # the authors' measure beside the suite's, when the analysis has it
+    both = _similarity_md(runs[:2], {d: {**data, "authors": {"score": 0.25}} for d in dirs},
+                          "walker2d")  # fmt: skip
+    assert (
+        "similarity, the authors' measure" in both and "| TD3 + r^d | 1 | 0.500 | 0.250 |" in both
+    )
     bad = runner.invoke(app, ["report", str(tmp_path / "nothing")])
     assert bad.exit_code == 1 and "not a readable run directory" in bad.output
 

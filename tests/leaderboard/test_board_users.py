@@ -20,13 +20,13 @@ from bipedbench.cli import app
 from bipedbench.leaderboard import build as build_module
 from bipedbench.leaderboard import verify as verify_module
 from bipedbench.leaderboard.archive import SubmissionError
-from bipedbench.leaderboard.build import build, load_entries
+from bipedbench.leaderboard.build import load_entries
 from bipedbench.leaderboard.verify import MAX_SEEDS, verify
 from tests.leaderboard.conftest import rewrite
 
 runner = CliRunner()
 RUNS = Path(__file__).resolve().parents[2] / "benchmarks" / "runs"
-EPISODES = 3  # board builds in these tests (the protocol's 100 are for the verify tests)
+EPISODES = 1  # board episodes in these tests (the protocol's 100: the main job's verify)
 
 
 def _cli(*args: str) -> str:
@@ -110,11 +110,12 @@ def test_an_archive_of_an_earlier_release_still_verifies(archive, tmp_path):
     """Before this release `submit` wrote the run's `--threads` as given: "auto"."""
     old = rewrite(archive, tmp_path / "old.zip",
                   edit_json=lambda j: j["hardware"].update(threads="auto"))  # fmt: skip
-    verify(old, episodes=2)
+    verify(old, episodes=1)
     subs = tmp_path / "subs"
     subs.mkdir()
     (subs / "old.zip").write_bytes(old.read_bytes())
-    assert "threads: auto" in build(subs, tmp_path / "site", episodes=EPISODES).read_text()
+    (entry, _), _ = load_entries(subs, episodes=1)
+    assert "threads: auto" in entry.hardware
 
 
 def _git(cwd: Path, *args: str) -> None:
@@ -149,7 +150,7 @@ def test_the_original_keeps_its_place_whatever_the_copy_is_called(archive, tmp_p
     )  # fmt: skip
     order = [a.path.name for a in build_module.arrivals(subs)]
     assert order == ["z-original.zip", "a-copy.zip", "0-pending.zip"]
-    entries, rejected = load_entries(subs, episodes=EPISODES)
+    entries, rejected = load_entries(subs, episodes=1)
     assert {e.file for e in entries} == {"z-original.zip"}
     assert any(r.startswith("a-copy.zip: seeds: holds weights of z-original.zip") for r in rejected)
     assert any(r.startswith("0-pending.zip: seeds: holds weights of z-original.zip")
@@ -199,30 +200,43 @@ def test_a_rebuild_measures_only_what_changed(archive, tmp_path, monkeypatch):
     subs, site = tmp_path / "subs", tmp_path / "site"
     subs.mkdir()
     (subs / "a.zip").write_bytes(archive.read_bytes())
-    cold = build(subs, site, episodes=EPISODES).read_text()
     cache = site / build_module.CACHE_DIR
-    assert len(list(cache.glob("*.json"))) == 1
     calls = []
     real = build_module.verify
     monkeypatch.setattr(build_module, "verify", lambda *a, **k: calls.append(a) or real(*a, **k))
-    assert build(subs, site, episodes=EPISODES).read_text() == cold and calls == []
+
+    def entries() -> list:
+        return load_entries(subs, episodes=1, cache=cache)[0]
+
+    cold = entries()
+    assert len(list(cache.glob("*.json"))) == 1 and len(calls) == 1
+    calls.clear()
+    warm = entries()
+    assert calls == [] and [vars(e) | {"claimed": 0, "verified": 0} for e in warm] == [
+        vars(e) | {"claimed": 0, "verified": 0} for e in cold
+    ]
+    assert all((w.verified == c.verified).all() for w, c in zip(warm, cold, strict=True))
     # a new archive is measured, the cached one is not
     rewrite(archive, subs / "b.zip", edit_json=lambda j: j["method"].update(description="b"),
             edit_files=lambda f: f.update(_perturbed(f)), fix_hashes=True)  # fmt: skip
-    build(subs, site, episodes=EPISODES)
+    entries()
     assert [Path(a[0]).name for a in calls] == ["b.zip"]
-    # another protocol, a cache file that does not parse, or --no-cache: measured anew
+    # another protocol, a cache file that does not parse: measured anew
     calls.clear()
     monkeypatch.setattr(verify_module, "PROTOCOL_VERSION", verify_module.PROTOCOL_VERSION + 1)
-    build(subs, site, episodes=EPISODES)
+    entries()
     assert sorted(Path(a[0]).name for a in calls) == ["a.zip", "b.zip"]
     calls.clear()
     next(cache.glob("*.json")).write_text("{not json")
-    build(subs, site, episodes=EPISODES)
+    entries()
     assert len(calls) == 1
+    # the command: warm by default, --no-cache measures everything
     calls.clear()
     _cli("leaderboard", "build", "--submissions", str(subs), "--out", str(site),
-         "--episodes", str(EPISODES), "--no-cache")  # fmt: skip
+         "--episodes", "1")  # fmt: skip
+    assert calls == []
+    _cli("leaderboard", "build", "--submissions", str(subs), "--out", str(site),
+         "--episodes", "1", "--no-cache")  # fmt: skip
     assert len(calls) == 2
 
 
@@ -236,15 +250,17 @@ def test_nothing_a_submitter_sends_is_a_cache_entry(archive, tmp_path):
     (subs / build_module.CACHE_DIR).mkdir()
     for name in ("a.zip.json", "verifications.json"):
         (subs / name).write_text(json.dumps(forged))
-    entries, rejected = load_entries(subs, episodes=EPISODES, cache=site / "verifications")
+    entries, rejected = load_entries(subs, episodes=1, cache=site / "verifications")
     assert len(entries) == 2 and not rejected  # measured: the v2 and v1 tables
 
 
 def _perturbed(files: dict[str, bytes]) -> dict[str, bytes]:
+    """Every seed's weights nudged by 1e-6: other bytes (another entry), the same policy (so
+    its claims still hold)."""
     out = {}
     for name, data in files.items():
         tensors = load_st(data)
         first = next(iter(tensors))
-        tensors[first].view(-1)[0] += 0.5
+        tensors[first].view(-1)[0] += 1e-6
         out[name] = save_st(tensors)
     return out
