@@ -247,8 +247,6 @@ class MujocoBackend:
             self._servo_vmax = np.array([a.max_velocity for a in robot.actuators])
             rotors = [m.name2id(f"{a.joint}_rotor", "joint") for a in robot.actuators]
             self._rotor_dofs = np.array([self._model.jnt_dofadr[j] for j in rotors])
-            tendons = [m.name2id(f"{a.joint}_servo", "tendon") for a in robot.actuators]
-            self._servo_slot = {t: i for i, t in enumerate(tendons)}
         # geom id → 0 (right foot), 1 (left foot), -1 (elsewhere); floor id.
         self._floor = m.name2id(FLOOR, "geom")
         feet = [m.name2id(f, "body") for f in robot.feet]
@@ -326,24 +324,16 @@ class MujocoBackend:
                 d.xfrc_applied[self._torso, :3] = push / self.robot.physics_dt
             mujoco.mj_step1(m, d)  # the velocity-dependent terms of the new rotor speeds
             mujoco.mj_step2(m, d)
-            self._servo_torque = self._servo_torques()
             if k == 0 and push is not None:
                 d.xfrc_applied[self._torso, :3] = 0.0
+        # The servos' torques over the last physics step: each tendon's friction force acts
+        # on its joint with coefficient 1 and on its rotor, which nothing else touches, with
+        # −1, so it is minus the rotor's constraint force.
+        self._servo_torque = -d.qfrc_constraint[self._rotor_dofs]
         mujoco.mj_step1(m, d)
         if d.time < time_before + self.robot.control_dt - 0.5 * self.robot.physics_dt:
             self._diverged = True
         return self.state()
-
-    def _servo_torques(self) -> np.ndarray:
-        """The torque each servo's constraint row applied to its joint in the last
-        ``mj_step2`` (the tendon's coefficient on the joint is 1)."""
-        d = self._data
-        n = d.nefc
-        rows = np.flatnonzero(d.efc_type[:n] == mujoco.mjtConstraint.mjCNSTR_FRICTION_TENDON)
-        torque = np.zeros(6)
-        for row, tendon in zip(rows.tolist(), d.efc_id[rows].tolist(), strict=True):
-            torque[self._servo_slot[tendon]] = d.efc_force[row]
-        return torque
 
     # --- reading -----------------------------------------------------------------
 
@@ -360,7 +350,7 @@ class MujocoBackend:
             joint_pos=d.qpos[self._qpos_idx],
             joint_vel=d.qvel[self._qvel_idx],
             # the actuators' generalised force at each joint (gear included), N m; a
-            # servo's is its constraint row's force (_servo_torques)
+            # servo's is its constraint row's force (_step_servo)
             joint_torque=(
                 self._servo_torque.copy() if self._servo else d.qfrc_actuator[self._qvel_idx]
             ),
