@@ -6,6 +6,7 @@ executed resumably. The work is the library's
 
 from __future__ import annotations
 
+import dataclasses
 import shlex
 from pathlib import Path
 from typing import Annotated, Any
@@ -14,6 +15,7 @@ import typer
 
 from bipedbench.cli.app import BackendName, RobotName, app, fail
 from bipedbench.cli.train import run_flag_overrides
+from bipedbench.experiments.reproduce import Execution
 from bipedbench.training.config import parse_seeds
 
 
@@ -76,6 +78,12 @@ _RayCpus = Annotated[float, typer.Option(help="--executor ray: CPUs per task.")]
 _RayGpus = Annotated[float, typer.Option(help="--executor ray: GPUs per task.")]
 
 
+def _execution(options: dict[str, Any]) -> Execution:
+    """The run set's :class:`Execution` from a command's options (``locals()``), which carry
+    its field names: the one place that maps the six executor options."""
+    return Execution(**{field.name: options[field.name] for field in dataclasses.fields(Execution)})
+
+
 @reproduce_app.command("paper")
 def reproduce_paper(
     robot: Annotated[RobotName, typer.Option(help="Robot.")] = "walker2d",
@@ -119,7 +127,7 @@ def reproduce_paper(
 ) -> None:
     """Run the paper's table (TD3 + r^d, TD3/ATD3/ATD3_RNN + r^d + r̂^g) at its budget, resumably
     (finished runs are skipped, killed ones resumed), then write ROOT/report/report.md."""
-    from bipedbench.experiments.reproduce import Execution, reproduce_paper
+    from bipedbench.experiments.reproduce import reproduce_paper
 
     try:
         path = reproduce_paper(
@@ -131,7 +139,7 @@ def reproduce_paper(
             steps,
             run_flag_overrides(shlex.split(run_args)),
             q_error,
-            Execution(executor, jobs, batch_seeds, ray_address, ray_cpus, ray_gpus),
+            _execution(locals()),
             similarity_episodes,
             typer.echo,
         )
@@ -167,7 +175,7 @@ def sweep(
     """Run a grid (agents × rewards × backends × robots × seeds) as ROOT/<config>/s<seed> run
     directories, resumably (finished runs skipped, killed ones resumed), then write
     ROOT/report/report.md."""
-    from bipedbench.experiments.reproduce import Execution, load_grid, run_sweep
+    from bipedbench.experiments.reproduce import load_grid, run_sweep
 
     def split(text: str) -> list[str]:
         return [t.strip() for t in text.split(",") if t.strip()]
@@ -186,7 +194,7 @@ def sweep(
             seed_list,
             steps,
             run_flag_overrides(shlex.split(run_args)),
-            Execution(executor, jobs, batch_seeds, ray_address, ray_cpus, ray_gpus),
+            _execution(locals()),
             typer.echo,
         )
     except (ValueError, OSError) as exc:
