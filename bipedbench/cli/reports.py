@@ -86,7 +86,13 @@ def _execution(options: dict[str, Any]) -> Execution:
 
 @reproduce_app.command("paper")
 def reproduce_paper(
-    robot: Annotated[RobotName, typer.Option(help="Robot.")] = "walker2d",
+    robot: Annotated[
+        RobotName,
+        typer.Option(
+            help="Robot (Atlas' table runs on Atlas-v0, the version its pilot learned on; "
+            '--run-args "--env-version v1" for the Webots servos).'
+        ),
+    ] = "walker2d",
     backend: Annotated[
         BackendName | None,
         typer.Option(

@@ -40,6 +40,20 @@ State = Literal["finished", "resume", "new"]
 #: "Atlas pilot").
 DEFAULT_BACKEND = {"walker2d": "pybullet", "atlas": "mujoco"}
 
+#: The env version of a robot's table where it is not the robot's latest (``--run-args
+#: "--env-version vN"`` overrides it). Atlas: v0, the PD robot, not v1, the authors' Webots
+#: servos: in the v0/v1 pilot (TD3 + r^d, 300k steps, benchmarks/results/atlas.md, "Atlas
+#: pilot: v0 against v1") v0 on MuJoCo learned to run forward and no v1 run learned to stand,
+#: so at 300k steps only v0 can tell the methods apart.
+TABLE_VERSION: dict[str, str] = {"atlas": "v0"}
+
+
+def table_overrides(robot: str, overrides: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The table's run-flag overrides: its :data:`TABLE_VERSION` unless ``overrides`` (the
+    user's ``--run-args``) name another ``env.version``."""
+    table = {"env.version": TABLE_VERSION[robot]} if robot in TABLE_VERSION else {}
+    return {**table, **(overrides or {})}
+
 
 @dataclass(frozen=True)
 class RunSpec:
@@ -464,13 +478,13 @@ def reproduce_paper(
     echo: Callable = print,
 ) -> Path:
     """``bipedbench reproduce paper``: the paper's table for ``robot`` (on ``backend``,
-    default :data:`DEFAULT_BACKEND`), executed resumably, then ``ROOT/report`` with the gait
-    similarity of every run; returns report.md's path."""
+    default :data:`DEFAULT_BACKEND`; env version :data:`TABLE_VERSION`), executed resumably,
+    then ``ROOT/report`` with the gait similarity of every run; returns report.md's path."""
     from bipedbench.experiments.run_analysis import report_runs
 
     backend = backend or DEFAULT_BACKEND[robot]
     specs = paper_specs(root, robot, backend, seeds or list(range(5)), methods, steps,
-                        overrides, q_error)  # fmt: skip
+                        table_overrides(robot, overrides), q_error)  # fmt: skip
     execute_run_set(specs, execution, echo)
     return report_runs([s.run_dir for s in specs], root / "report", True, similarity_episodes)
 

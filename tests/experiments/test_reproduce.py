@@ -239,6 +239,17 @@ def test_ray_sweep_finishes_every_run_after_a_worker_is_killed(tmp_path):
         assert steps == [150, 300, 450, 600, 750, 900]
 
 
+def test_the_atlas_table_runs_on_v0_unless_told():
+    from bipedbench.cli.train import run_flag_overrides
+    from bipedbench.experiments.reproduce import table_overrides
+
+    assert table_overrides("atlas", {}) == {"env.version": "v0"}
+    assert table_overrides("atlas", run_flag_overrides(["--env-version", "v1"])) == {
+        "env.version": "v1"
+    }
+    assert table_overrides("walker2d", None) == {}, "Walker2d's table: the latest version"
+
+
 def test_reproduce_paper_on_atlas_resumes_after_a_kill(tmp_path):
     """The Atlas table from a fresh clone: its default simulator, the paper's 1M-step budget
     unless told, resumed after a kill, reported (the paper's Atlas column as reference)."""
@@ -268,7 +279,7 @@ def test_reproduce_paper_on_atlas_resumes_after_a_kill(tmp_path):
     assert f"resuming: {specs[0].run_dir}" in done.stdout
     assert all(run_state(s) == "finished" for s in specs)
     config = (specs[0].run_dir / "config.json").read_text()
-    assert '"gym_id": "bipedbench/Atlas-mujoco-v1"' in config
+    assert '"gym_id": "bipedbench/Atlas-mujoco-v0"' in config, "the table's version"
     assert '"min_right_heel_strikes": 3' in config, "Atlas' walking thresholds are recorded"
     report = (root / "report" / "report.md").read_text()
-    assert "bipedbench/Atlas-mujoco-v1" in report and "| 3117.75 ± 337.90" in report
+    assert "bipedbench/Atlas-mujoco-v0" in report and "| 3117.75 ± 337.90" in report
