@@ -533,10 +533,9 @@ def _profile_figure(tables: dict[str, list[Entry]], path: Path) -> None:
     taus = np.linspace(0.0, 1.05, 106)
     for ax, (table, rows) in zip(axes[0], sorted(tables.items()), strict=True):
         best = max(float(np.max(e.verified)) for e in rows) or 1.0
-        scores = {e.label: (e.verified / best).reshape(-1, 1) for e in rows}
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", FutureWarning)
-            profiles, _ = rly.create_performance_profile(scores, taus)
+        # rliable's score distribution, the point estimate of create_performance_profile,
+        # without its 2000-replicate bootstrap: the figure draws no bands.
+        profiles = {e.label: rly.score_distributions(e.verified / best, taus) for e in rows}
         for label, profile in profiles.items():
             ax.plot(taus, profile, label=label if len(label) <= 40 else label[:39] + "…")
         ax.set_title(table.removeprefix("bipedbench/"), fontsize=9)
