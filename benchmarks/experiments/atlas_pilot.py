@@ -138,7 +138,8 @@ def main() -> None:
             f"Re-evaluation machine: {cpu_line()}. Run data: `benchmarks/runs/atlas-pilot-v0/`, "
             "`atlas-pilot-v1/`. References (`atlas_exploration`, σ = 0): on v1 holding q = 0 "
             "stands all 1000 steps and scores 599 (alive +1000, joints-at-limit −400: q = 0 "
-            "holds joints at the end of their range, electricity −0.7); on v0 holding the reset pose scores 966–969.\n\n"
+            "holds joints at the end of their range, electricity −0.7); on v0 holding the "
+            "reset pose scores 966–969.\n\n"
             + text
             + "\n\n"
             + (
