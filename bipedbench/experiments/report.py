@@ -73,6 +73,9 @@ class RunRecord:
     returns: np.ndarray
     walks: np.ndarray
     finished: bool
+    falls_refused: bool = True
+    """Whether ``walks`` was recorded with a verdict that refuses falls (its csv has
+    ``time_limit``); older runs' were not, and ``rescore_walking`` re-scores them."""
 
     @property
     def best(self) -> int:
@@ -117,6 +120,7 @@ def read_run(path: str | Path) -> RunRecord:
         returns=np.array([float(r["mean_return"]) for r in rows]),
         walks=np.array(walks),
         finished=done,
+        falls_refused="time_limit" in rows[0],
     )
 
 
@@ -183,6 +187,7 @@ class MethodRow:
     walking_seeds: int | None  # None: the runs predate the walks verdict
     steps: int
     finished: int
+    falls_refused: bool = True  # False: some seed's verdict was recorded before falls were refused
 
     @property
     def label(self) -> str:
@@ -230,6 +235,7 @@ def method_rows(groups: dict[tuple[str, str, str], list[RunRecord]]) -> list[Met
                 ),
                 steps=int(min(r.steps[-1] for r in runs)),
                 finished=sum(r.finished for r in runs),
+                falls_refused=all(r.falls_refused for r in runs),
             )
         )
     return rows
@@ -248,15 +254,29 @@ def reward_table_md(rows: list[MethodRow], robot: str | None = None) -> str:
         ref = reference.get(name or "")
         note = paper.reference_note(robot, r.backend)
         ref_text = f"{ref[0]:.2f} ± {ref[1]:.2f}{note}" if ref else "—"
+        budget = paper.BUDGET.get(robot or "")
+        if ref and budget and r.steps != budget:  # another protocol: say the paper's budget
+            ref_text += f" at {budget / 1e6:g}M steps" if budget >= 1e6 else f" at {budget:,} steps"
         spread = f" ± {float(r.best.std()):.1f}" if len(r.best) > 1 else " (one seed)"
         walking = "—" if r.walking_seeds is None else f"{r.walking_seeds}/{len(r.seeds)}"
+        if r.walking_seeds is not None and not r.falls_refused:
+            walking += " †"
         lines.append(
             f"| {r.env_id} | {r.label} | {len(r.seeds)} ({r.finished}) | {r.steps:,} "
             f"| {r.best.mean():.1f}{spread} "
             f"| {r.iqm:.1f} [{r.iqm_ci[0]:.1f}, {r.iqm_ci[1]:.1f}] "
             f"| {np.median(r.best):.1f} | {walking} | {ref_text} |"
         )
+    if any(r.walking_seeds is not None and not r.falls_refused for r in rows):
+        lines += ["", FALLS_NOT_REFUSED]
     return "\n".join(lines)
+
+
+FALLS_NOT_REFUSED = (
+    "† recorded in training with an earlier release's verdict, which let an episode that "
+    "ends in a fall walk; `python -m benchmarks.experiments.rescore_walking` re-scores "
+    "committed runs with this release's, and `bipedbench eval RUN` re-scores any run."
+)
 
 
 def board_table_md(groups: dict[tuple[str, str, str], list[RunRecord]],

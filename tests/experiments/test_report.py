@@ -41,3 +41,17 @@ def test_the_board_return_is_the_board_s_protocol_and_cached(tmp_path: Path):
     assert board_return(run, 2)["mean_return"] == 12345.0
     again = board_return(run, 3)  # other episodes: measured anew
     assert again["returns"][:2] == first["returns"], "episode i is the board's, whatever N"
+
+
+def test_a_walk_recorded_before_falls_were_refused_is_marked(tmp_path: Path):
+    from bipedbench.experiments.report import FALLS_NOT_REFUSED, write_report
+
+    runs = Path(__file__).resolve().parents[2] / "benchmarks" / "runs"
+    old = runs / "atlas-pilot-v0" / "td3_rd-mujoco-s0"  # 9/10 'walks' that all fall
+    new = runs / "atlas-pilot-v1" / "td3_rd-mujoco-s0"  # recorded with time_limit
+    for run, mark in ((old, True), (new, False)):
+        text = write_report([run], tmp_path / run.parent.name).read_text()
+        row = next(line for line in text.splitlines() if line.startswith("| bipedbench/Atlas"))
+        assert ("†" in row) is mark, row
+        assert "(Webots) at 1M steps |" in row, "300k against the paper's 1M: its budget said"
+        assert (FALLS_NOT_REFUSED in text) is mark

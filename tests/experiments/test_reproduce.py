@@ -109,7 +109,9 @@ def test_reproduce_resumes_after_a_kill_and_writes_the_report(tmp_path):
     assert steps == [150, 300, 450, 600, 750, 900], "resumed where it stopped, nothing twice"
     report = (root / "report" / "report.md").read_text()
     assert "TD3 + r^d |" in report and "TD3 + r^d + r̂^g" in report
-    assert "| 1592.06 ± 578.32 |" in report, "the paper's number as a reference (its simulator)"
+    assert "| 1592.06 ± 578.32 at 300,000 steps |" in report, (
+        "the paper's number as a reference (its simulator)"
+    )
     assert "## Gait similarity to humans" in report
     assert (root / "report" / "learning_curves.png").stat().st_size > 10_000
     again = subprocess.run(_reproduce(root, 900), capture_output=True, text=True, timeout=300)
@@ -135,8 +137,10 @@ def test_report_command_on_runs(tmp_path):
     # The paper's figure is PyBullet's: beside a MuJoCo row it says so.
     mujoco_row, pybullet_row = (next(r for r in text.splitlines() if f"-{b}-v2 |" in r)
                                 for b in ("mujoco", "pybullet"))  # fmt: skip
-    assert mujoco_row.endswith("| 1592.06 ± 578.32 (PyBullet) |")
-    assert pybullet_row.endswith("| 1592.06 ± 578.32 |")
+    assert mujoco_row.endswith("| 1592.06 ± 578.32 (PyBullet) at 300,000 steps |"), (
+        "a tiny run: the paper's budget said"
+    )
+    assert pybullet_row.endswith("| 1592.06 ± 578.32 at 300,000 steps |")
     # The similarity table names the simulator when the runs are on more than one.
     from bipedbench.experiments.report import _similarity_md, read_run
 
