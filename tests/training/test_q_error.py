@@ -196,7 +196,7 @@ def test_run_with_q_error_writes_q_error_csv_and_the_summary(tmp_path):
     report = write_report([tmp_path / "run"], tmp_path / "report").read_text()
     assert "## Q-value error" in report and "| TD3 + r^d | 0 | 2 | 20 |" in report
     assert " (one seed) |" in report and "nan" not in report, "one seed has no SD"
-    assert "| 1592.06 ± 578.32 (PyBullet) |" in report, (
+    assert "| 1592.06 ± 578.32 (PyBullet) at 300,000 steps |" in report, (
         "a MuJoCo run: the paper's figure is PyBullet's"
     )
     assert f"{100 * expected:.2f} % | 19.86 % (PyBullet) |" in report, "the paper's, elsewhere"
