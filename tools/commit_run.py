@@ -16,8 +16,7 @@ from pathlib import Path
 
 from safetensors.torch import save_file
 
-from bipedbench.training.checkpoint import load_tensors
-from bipedbench.training.runs import ACTOR_FILE, load_actor
+from bipedbench.training.runs import ACTOR_FILE, load_actor, load_policy
 
 #: The files a committed run keeps beside its actor (those that exist are copied).
 KEPT = ("config.json", "evaluations.csv", "train.csv", "summary.json", "best_policy.json",
@@ -32,7 +31,7 @@ def commit_run(source: Path, dest: Path) -> Path:
     for name in KEPT:
         if (source / name).is_file():
             shutil.copy2(source / name, dest / name)
-    actor = load_tensors(source / "best_policy.pt")["agent"]["actor"]
+    actor = load_policy(source, "best")[0]["actor"]
     save_file({k: v.detach().contiguous() for k, v in actor.items()}, str(dest / ACTOR_FILE))
     load_actor(dest / ACTOR_FILE)  # reads back
     return dest / ACTOR_FILE

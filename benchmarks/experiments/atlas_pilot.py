@@ -72,13 +72,14 @@ def measure(episodes: int) -> list[dict]:
 
     rows = []
     for run_dir in pilot_runs():
-        env = read_run_config(run_dir).env
+        config = read_run_config(run_dir)
+        env = config.env
         rows.append(
             {
                 "run": run_dir.relative_to(RUNS).as_posix(),
                 "version": env.version,
                 "backend": env.backend,
-                "seed": read_run_config(run_dir).train.seed,
+                "seed": config.train.seed,
                 **training_record(run_dir),
                 "own": re_evaluate(run_dir, env.backend, episodes),
                 "other": re_evaluate(run_dir, OTHER[env.backend], episodes),

@@ -193,6 +193,11 @@ class MethodRow:
     def label(self) -> str:
         return method_label(self.agent, self.reward)
 
+    @property
+    def walking_marked(self) -> bool:
+        """Whether the walking count needs the † of :data:`FALLS_NOT_REFUSED`."""
+        return self.walking_seeds is not None and not self.falls_refused
+
 
 def iqm_with_ci(values: np.ndarray, reps: int = 2000, seed: int = 0) -> tuple[float, float, float]:
     """Interquartile mean of ``values`` (one per seed) and its 95 % stratified-bootstrap CI
@@ -259,7 +264,7 @@ def reward_table_md(rows: list[MethodRow], robot: str | None = None) -> str:
             ref_text += f" at {budget / 1e6:g}M steps" if budget >= 1e6 else f" at {budget:,} steps"
         spread = f" ± {float(r.best.std()):.1f}" if len(r.best) > 1 else " (one seed)"
         walking = "—" if r.walking_seeds is None else f"{r.walking_seeds}/{len(r.seeds)}"
-        if r.walking_seeds is not None and not r.falls_refused:
+        if r.walking_marked:
             walking += " †"
         lines.append(
             f"| {r.env_id} | {r.label} | {len(r.seeds)} ({r.finished}) | {r.steps:,} "
@@ -267,7 +272,7 @@ def reward_table_md(rows: list[MethodRow], robot: str | None = None) -> str:
             f"| {r.iqm:.1f} [{r.iqm_ci[0]:.1f}, {r.iqm_ci[1]:.1f}] "
             f"| {np.median(r.best):.1f} | {walking} | {ref_text} |"
         )
-    if any(r.walking_seeds is not None and not r.falls_refused for r in rows):
+    if any(r.walking_marked for r in rows):
         lines += ["", FALLS_NOT_REFUSED]
     return "\n".join(lines)
 
