@@ -312,7 +312,9 @@ def _link_xml(name: str, inertial, geoms: tuple[Geom, ...]) -> str:
             f"<geometry>{shape}</geometry></collision>"
         )
     parts.append("</link>")
-    return "".join(parts)
+    # One element per line: PyBullet's URDF parser fails on some long lines (Atlas' pelvis with
+    # its masses scaled by a perturbation: XML_ERROR_PARSING_ATTRIBUTE on valid XML).
+    return "\n    ".join(parts)
 
 
 def _geom_xml(geom: Geom) -> tuple[np.ndarray, tuple[float, ...], str]:

@@ -54,6 +54,25 @@ def test_mass_scales_change_total_mass_by_exactly_that_factor(backend):
     )
 
 
+@pytest.mark.parametrize("version", ["v0", "v1"])
+def test_atlas_builds_on_pybullet_under_every_mass_scale_of_the_standard_suite(version):
+    """Regression: PyBullet refused Atlas' URDF (valid XML, one line per link) once a mass
+    scale had changed its numbers, so the robustness suite died on its first PyBullet cell."""
+    from bipedbench.experiments.robustness import STANDARD
+
+    env_id = f"bipedbench/Atlas-pybullet-{version}"
+    base = gym.make(env_id).unwrapped.backend.model_figures()
+    for name in ("mass_scale", "torso_mass_scale"):
+        for level in STANDARD[name]:
+            env = gym.make(env_id, perturbation={name: level}).unwrapped
+            figures = env.backend.model_figures()
+            env.close()
+            expected = base.bodies["pelvis"].mass * level
+            if name == "mass_scale":
+                assert figures.total_mass == pytest.approx(level * base.total_mass, rel=1e-9)
+            assert figures.bodies["pelvis"].mass == pytest.approx(expected, rel=1e-9)
+
+
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
 def test_friction_motor_and_damping_scales_read_back(backend):
     env = make(backend, friction_scale=0.5, motor_scale=0.7)
