@@ -21,6 +21,7 @@ solver's iterations).
 from __future__ import annotations
 
 import ctypes.util
+import math
 import os
 from typing import ClassVar
 
@@ -51,11 +52,14 @@ from bipedbench.robots.description import (
 
 FLOOR = "floor"
 #: Settings presets this backend accepts (both build the same model, see above).
-SETTINGS = ("bipedbench", "roboschool", "roboschool-mjcf", "webots")
+SETTINGS = ("bipedbench", "roboschool", "roboschool-mjcf", "webots", "webots-soft")
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 #: Rotational inertia of a servo's rotor, kg m²: the friction row's reaction (≤ the torque
 #: limit) changes its velocity by less than 1e-6 rad/s per physics step.
 ROTOR_INERTIA = 1e6
+#: ODE's contact points under a robot standing on two flat feet: a box on a plane, 4 a foot
+#: (:func:`soft_contact_attributes`).
+SOFT_CONTACT_POINTS = 8
 #: Actuator name suffix per actuator kind (``{joint}_{suffix}``).
 _ACTUATOR_SUFFIX = {"torque": "motor", "pd": "pd"}
 
@@ -70,6 +74,8 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
     root.option.gravity = list(robot.gravity_vector())
     # MuJoCo combines the friction of two geoms by their maximum: give both the value.
     friction = [robot.friction, 0.005, 0.0001]
+    # and mixes their solref: with a soft contact, floor and robot get the same
+    contact = {} if robot.contact is None else soft_contact_attributes(robot)
     # Looks only (render_mode="rgb_array"): a light and a checkered floor; no effect on physics.
     root.worldbody.add("light", pos=[0, 0, 6], dir=[0, 0.3, -1], directional=True)
     checker = root.asset.add(
@@ -87,6 +93,7 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
         condim=3,
         contype=0,
         conaffinity=1,
+        **contact,
     )
     robot_affinity = 1 if robot.self_collision else 0
     elements: dict[str, mjcf.Element] = {}
@@ -108,7 +115,7 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
                 type="hinge",
                 axis=j.axis,
                 range=j.range,
-                limited=True,
+                limited=j.limited,
                 damping=j.damping,
                 armature=j.armature,
             )
@@ -122,6 +129,7 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
                 condim=3,
                 contype=1,
                 conaffinity=robot_affinity,
+                **contact,
                 **_geom_attributes(geom),
             )
     for site in robot.sites:
@@ -163,6 +171,26 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
         else:  # pragma: no cover - the description's types are closed
             raise TypeError(f"unsupported actuator {act!r}")
     return root
+
+
+def soft_contact_attributes(robot: RobotDescription) -> dict:
+    """MuJoCo's nearest equivalent of ``robot.contact`` (a spring and damper per contact
+    point): ``solref`` in its direct form (−stiffness, −damping) per unit of constraint mass.
+
+    MuJoCo drives every contact of a body towards the same reference acceleration, so a robot
+    standing on its contacts moves like one spring–damper whatever their number; ODE sums a
+    spring per contact point. The robot standing on two flat feet with
+    :data:`SOFT_CONTACT_POINTS` ODE contact points under it gets ODE's total stiffness and
+    damping over its mass: the same sag (≈ 1.6 mm for Atlas-v2), natural frequency and damping
+    ratio. ``solimp`` ≈ 1 keeps the spring undiluted by MuJoCo's impedance. MuJoCo has no
+    restitution: ``contact.restitution`` and ``bounce_velocity`` have no counterpart here.
+    """
+    c = robot.contact
+    per_kg = SOFT_CONTACT_POINTS / robot.total_mass()
+    return {
+        "solref": [-c.stiffness * per_kg, -c.damping * per_kg],
+        "solimp": [0.99, 0.99, 0.001, 0.5, 2.0],
+    }
 
 
 def _add_servo(root: mjcf.RootElement, robot: RobotDescription, act: ServoActuator) -> None:
@@ -417,7 +445,13 @@ class MujocoBackend:
         ranges, anchors = {}, {}
         for name in joint_names:
             j = m.name2id(name, "joint")
-            ranges[name] = (float(self._model.jnt_range[j, 0]), float(self._model.jnt_range[j, 1]))
+            if self._model.jnt_limited[j]:
+                ranges[name] = (
+                    float(self._model.jnt_range[j, 0]),
+                    float(self._model.jnt_range[j, 1]),
+                )
+            else:
+                ranges[name] = (-math.inf, math.inf)  # no hard stop
             anchors[name] = data.xanchor[j].copy()
         return ModelFigures(bodies=bodies, joint_ranges=ranges, joint_anchors=anchors)
 

@@ -86,6 +86,13 @@ class PyBulletSettings:
             its joint (:func:`build_urdf`).
         importer_density: the density the importer computes masses from (importer layout).
         solver_iterations: the constraint solver's iterations per physics step.
+        cold_contacts: every physics step starts from fresh contact manifolds (the robot is
+            lifted clear of the floor through a collision pass, then put back). PyBullet keeps
+            its manifolds through ``restoreState``, and with soft contacts (a contact
+            stiffness and damping) what they carry changes the next steps: on Atlas-v2 the
+            third step after a reset differed by 8e-5 m with the last episode, and the steps
+            after a snapshot's restore by 8e-4 m; its own ``warmStartingFactor`` = 0 did not
+            remove it. Costs ≈ 14 % of a servo step.
     """
 
     link_damping: float | None = 0.0
@@ -96,6 +103,7 @@ class PyBulletSettings:
     importer_layout: bool = False
     importer_density: float = 1000.0
     solver_iterations: int = SOLVER_ITERATIONS
+    cold_contacts: bool = False
 
 
 _ROBOSCHOOL = PyBulletSettings(
@@ -117,6 +125,9 @@ SETTINGS: dict[str, PyBulletSettings] = {
     # limit) and falls at step 906; with 20 it stands the whole episode
     # (benchmarks/results/atlas.md, "Atlas v1").
     "webots": PyBulletSettings(solver_iterations=20),
+    # Atlas v2 (servos, soft contacts): as "webots", with fresh contact manifolds every
+    # physics step, so that resets and restores are history-free
+    "webots-soft": PyBulletSettings(solver_iterations=20, cold_contacts=True),
 }
 
 
@@ -182,9 +193,10 @@ def build_urdf(robot: RobotDescription) -> str:
             j = body.joint
             effort = _max_effort(robot, j.name)
             parent, jtype, name, axis, damping = body.parent, "revolute", j.name, j.axis, j.damping
+            # lower > upper: PyBullet builds no joint-limit constraint (no hard stop)
+            lower, upper = j.range if j.limited else (1.0, -1.0)
             limit = (
-                f'<limit lower="{j.range[0]!r}" upper="{j.range[1]!r}" '
-                f'effort="{effort!r}" velocity="1000"/>'
+                f'<limit lower="{lower!r}" upper="{upper!r}" effort="{effort!r}" velocity="1000"/>'
             )
         rpy = " ".join(repr(float(v)) for v in quat_to_rpy(*body.quat))
         xyz = " ".join(repr(float(v)) for v in body.pos)
@@ -379,6 +391,8 @@ class PyBulletBackend:
             raise ValueError(
                 f"{settings!r} settings: internal substeps cannot run a PD or servo law"
             )
+        if config.cold_contacts and not isinstance(robot.actuators[0], ServoActuator):
+            raise ValueError(f"{settings!r} settings: cold contacts are stepped by servos only")
         self.robot = robot
         self.settings = settings
         self._p = p = _Client()
@@ -403,7 +417,14 @@ class PyBulletBackend:
             floor_friction, robot_friction = 1.0, robot.friction
         plane = p.createCollisionShape(pybullet.GEOM_PLANE)
         self._floor = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=plane)
-        p.changeDynamics(self._floor, -1, lateralFriction=floor_friction, restitution=0.0)
+        soft = robot.contact
+        # Bullet multiplies the two restitutions: the floor's 1 leaves the robot's
+        floor_restitution = 0.0 if soft is None else 1.0
+        p.changeDynamics(
+            self._floor, -1, lateralFriction=floor_friction, restitution=floor_restitution
+        )
+        if soft is not None:
+            p.setPhysicsEngineParameter(restitutionVelocityThreshold=soft.bounce_velocity)
 
         flags = pybullet.URDF_USE_INERTIA_FROM_FILE
         if robot.self_collision:
@@ -457,7 +478,17 @@ class PyBulletBackend:
             # The importer layout has its friction from the MJCF (a float32, as the importer
             # reads it); its massless hinge links keep PyBullet's defaults, as there.
             friction = {} if config.importer_layout else {"lateralFriction": robot_friction}
-            p.changeDynamics(self._body, link, restitution=0.0, **friction, **damping)
+            # A soft contact: Bullet's per-point spring and damper, as ODE's
+            contact = (
+                {"restitution": 0.0}
+                if soft is None
+                else {
+                    "restitution": soft.restitution,
+                    "contactStiffness": soft.stiffness,
+                    "contactDamping": soft.damping,
+                }
+            )
+            p.changeDynamics(self._body, link, **contact, **friction, **damping)
         self._joint_index = joint_index
         if config.importer_layout:
             self._importer_fixups(sim_robot, config.importer_density)
@@ -524,7 +555,7 @@ class PyBulletBackend:
 
     def reset(self, joint_pos: np.ndarray) -> BipedState:
         p = self._p
-        # Restoring the saved initial state also clears contact caches: history-free.
+        # Restoring the saved initial state: the rigid contacts' results are history-free.
         p.restoreState(self._initial_state)
         for j, q in zip(self._joints, joint_pos, strict=True):
             p.resetJointState(self._body, j, float(q), 0.0)
@@ -573,6 +604,8 @@ class PyBulletBackend:
                     forces=self._servo_forces,
                 )
                 self._apply_push()
+                if self._settings.cold_contacts:
+                    self._drop_contact_manifolds()
                 p.stepSimulation()
             # the motor torque the solver applied over the last physics step
             states = p.getJointStates(self._body, self._joints)
@@ -611,6 +644,15 @@ class PyBulletBackend:
             # before its integration).
             p.performCollisionDetection()
         return self.state()
+
+    def _drop_contact_manifolds(self) -> None:
+        """Lifts the robot 100 m through a collision pass and puts it back exactly: the
+        next ``stepSimulation`` finds its contacts anew (``PyBulletSettings.cold_contacts``)."""
+        p, z = self._p, self._planar[1]
+        height, speed = p.getJointState(self._body, z)[:2]
+        p.resetJointState(self._body, z, height + 100.0, speed)
+        p.performCollisionDetection()
+        p.resetJointState(self._body, z, height, speed)
 
     # --- reading -----------------------------------------------------------------
 
@@ -773,7 +815,9 @@ class PyBulletBackend:
                 # The joint sits at the origin of the body's frame (with the importer
                 # layout it moves a massless link of its own, not the body's link).
                 info = p.getJointInfo(self._body, self._joint_index[body.joint.name])
-                ranges[body.joint.name] = (float(info[8]), float(info[9]))
+                lower, upper = float(info[8]), float(info[9])
+                # lower > upper: no joint-limit constraint (build_urdf)
+                ranges[body.joint.name] = (lower, upper) if lower <= upper else (-np.inf, np.inf)
                 anchors[body.joint.name] = frame
         p.restoreState(saved)
         p.removeState(saved)

@@ -51,20 +51,25 @@ class WalkTask:
     _half_range: np.ndarray = field(init=False, repr=False)
     _signs: np.ndarray | None = field(init=False, repr=False)
     _webots_effort: np.ndarray | None = field(init=False, repr=False)
-    _webots_speed: np.ndarray | None = field(init=False, repr=False)
+    _webots_speed: np.ndarray = field(init=False, repr=False)
+    _webots_obs: bool = field(init=False, repr=False)
     z0: float = field(init=False, default=0.0)
     potential: float = field(init=False, default=0.0)
     observed_contacts: np.ndarray = field(init=False, default_factory=lambda: np.zeros(2))
 
     def __post_init__(self) -> None:
         self._mid, self._half_range = range_mid_half(self.joint_ranges)
-        self._webots_effort = self._webots_speed = None
+        if self.config.joint_obs_norm is not None:  # the observed normalisation (Atlas-v2)
+            norm = np.asarray(self.config.joint_obs_norm, dtype=float)
+            self._mid, self._half_range = norm[:, 0].copy(), norm[:, 1].copy()
+        self._webots_obs = self.config.observation == "webots"
+        self._webots_effort = None
+        # q̇ · (0.5 dt / scale): the authors' joint speed, its factor once, not every step
+        self._webots_speed = 0.5 * self.control_dt / self._half_range
         if self.config.reward.electricity == "webots":
             if self.torque_limits is None:
                 raise ValueError("the Webots electricity needs the actuators' torque_limits")
-            # τ · (1/τ_max) and q̇ · (0.5 dt / half-range): the factors once, not every step
             self._webots_effort = 1.0 / np.asarray(self.torque_limits, dtype=float)
-            self._webots_speed = 0.5 * self.control_dt / self._half_range
         if bool(self.config.progress_sites) != (self.progress_site_index is not None):
             raise ValueError("progress_site_index must be given exactly when progress_sites is")
         signs = np.asarray(self.config.joint_signs, dtype=float)
@@ -88,11 +93,13 @@ class WalkTask:
         return self.observation(state)
 
     def normalised_joint_pos(self, state: BipedState) -> np.ndarray:
-        """Joint angles mapped to [-1, 1] over their ranges: 2(q − mid)/range."""
+        """Joint angles normalised as observed: 2(q − mid)/range over their ranges, or
+        (q − offset)/scale with the config's ``joint_obs_norm``."""
         return (state.joint_pos - self._mid) / self._half_range
 
     def action_to_joint_target(self, action: np.ndarray) -> np.ndarray:
-        """The inverse of :meth:`normalised_joint_pos` (for position-controlled robots)."""
+        """The inverse of :meth:`normalised_joint_pos` (the joint angles an observation
+        shows; for robots observed over their ranges, the targets of position actions)."""
         return self._mid + action * self._half_range
 
     def observation(self, state: BipedState) -> np.ndarray:
@@ -102,9 +109,14 @@ class WalkTask:
         return self._observation(state, joint_pos_norm, joint_speed)
 
     def _observed_joints(self, state: BipedState) -> tuple[np.ndarray, np.ndarray]:
-        """Normalised angles and Roboschool's joint speed 0.1·q̇, with ``joint_signs``."""
+        """Normalised angles and the joint speed (Roboschool's 0.1·q̇, or the authors'
+        0.5 · dt · q̇ / scale: half the normalised angle's change over a step), with
+        ``joint_signs``."""
         joint_pos_norm = self.normalised_joint_pos(state)
-        joint_speed = 0.1 * state.joint_vel
+        if self._webots_obs:
+            joint_speed = state.joint_vel * self._webots_speed
+        else:
+            joint_speed = 0.1 * state.joint_vel
         if self._signs is not None:
             return joint_pos_norm * self._signs, joint_speed * self._signs
         return joint_pos_norm, joint_speed
@@ -153,17 +165,31 @@ class WalkTask:
         c, s = math.cos(yaw), math.sin(yaw)
         vx, vy, vz = state.torso_lin_vel
         obs = np.empty(OBS_DIM, dtype=np.float32)
-        obs[:8] = (
-            z - self.z0,
-            math.sin(target_angle),
-            math.cos(target_angle),
-            # Velocity rotated into the torso's yaw frame.
-            0.3 * (c * vx + s * vy),
-            0.3 * (-s * vx + c * vy),
-            0.3 * vz,
-            roll,
-            pitch,
-        )
+        if self._webots_obs:
+            # gym_webots: height, two zeros, 0.3 × (tangential, vertical, radial) speed,
+            # roll / π, pitch / π
+            obs[:8] = (
+                z - self.z0,
+                0.0,
+                0.0,
+                0.3 * (c * vx + s * vy),
+                0.3 * vz,
+                0.3 * (-s * vx + c * vy),
+                roll / math.pi,
+                pitch / math.pi,
+            )
+        else:
+            obs[:8] = (
+                z - self.z0,
+                math.sin(target_angle),
+                math.cos(target_angle),
+                # Velocity rotated into the torso's yaw frame.
+                0.3 * (c * vx + s * vy),
+                0.3 * (-s * vx + c * vy),
+                0.3 * vz,
+                roll,
+                pitch,
+            )
         obs[8:20:2] = joint_pos_norm
         obs[9:20:2] = joint_speed
         obs[20:22] = (

@@ -123,6 +123,9 @@ class Joint:
         range: (lower, upper) limit, rad.
         damping: viscous damping, N m s / rad.
         armature: rotor inertia added to the joint, kg m² (not every simulator models it).
+        limited: whether ``range`` is a hard stop of the simulation; without one (Atlas-v2,
+            as its Webots world) the range only sets where actions map and how the
+            observation normalises.
     """
 
     name: str
@@ -130,6 +133,24 @@ class Joint:
     range: tuple[float, float]
     damping: float = 0.0
     armature: float = 0.0
+    limited: bool = True
+
+
+@dataclass(frozen=True)
+class SoftContact:
+    """A compliant robot–floor contact, per contact point (Webots' ODE soft contact).
+
+    Attributes:
+        stiffness: spring per contact point, N/m (ODE: softERP / (softCFM · dt)).
+        damping: damper per contact point, N s/m (ODE: (1 − softERP) / softCFM).
+        restitution: bounce coefficient of impacts faster than ``bounce_velocity``.
+        bounce_velocity: the impact speed below which nothing bounces, m/s.
+    """
+
+    stiffness: float
+    damping: float
+    restitution: float = 0.0
+    bounce_velocity: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -243,6 +264,7 @@ class RobotDescription:
         slope: the floor's slope along +x, rad (> 0 uphill), simulated by tilting gravity
             in the x–z plane: g = (−g sin slope, 0, −g cos slope).
         sites: named points whose world positions the backends report.
+        contact: the robot–floor contact model, or ``None`` for each simulator's default.
         source: where the figures come from.
     """
 
@@ -260,6 +282,7 @@ class RobotDescription:
     gravity: float = 9.81
     slope: float = 0.0
     sites: tuple[Site, ...] = ()
+    contact: SoftContact | None = None
     source: str = ""
     _by_name: dict[str, Body] = field(init=False, repr=False, compare=False)
 
@@ -606,6 +629,7 @@ def fuse_locked_bodies(robot: RobotDescription) -> FusedRobot:
             )
             for site in robot.sites
         ),
+        contact=robot.contact,
         source=robot.source,
     )
     return FusedRobot(

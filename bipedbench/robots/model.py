@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from bipedbench.rewards.default import DefaultRewardParams
 from bipedbench.robots.description import RobotDescription
@@ -32,6 +33,13 @@ class WalkTaskConfig:
             stock convention is the opposite, e.g. Roboschool's knee).
         leg_length: hip-to-sole length of a straight leg, m; with the episode's duration it
             sets the thresholds of the ``walks`` verdict (:mod:`bipedbench.analysis.walking`).
+        observation: how the 22 entries are scaled (``WalkTask``'s docstring):
+            ``"roboschool"`` (every robot but Atlas-v2) or ``"webots"`` (the authors'
+            gym_webots: pitch and roll / π, the speeds in their order, zeros for the target
+            angle, their joint normalisation and speed).
+        joint_obs_norm: (6,) per joint (offset, scale), rad: the observed normalised angle
+            is (q − offset) / scale, in the description's signs; ``None``: over the joint's
+            range, 2 (q − mid) / width.
     """
 
     reward: DefaultRewardParams
@@ -43,8 +51,18 @@ class WalkTaskConfig:
     contacts_observed_late: bool = False
     joint_signs: tuple[float, ...] = (1.0,) * 6
     leg_length: float = 1.01
+    observation: Literal["roboschool", "webots"] = "roboschool"
+    joint_obs_norm: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
+        if self.observation not in ("roboschool", "webots"):
+            raise ValueError(
+                f"observation must be 'roboschool' or 'webots', got {self.observation!r}"
+            )
+        if self.joint_obs_norm is not None and (
+            len(self.joint_obs_norm) != ACTION_DIM or any(s == 0 for _, s in self.joint_obs_norm)
+        ):
+            raise ValueError("joint_obs_norm must be six (offset, non-zero scale) pairs")
         if len(self.joint_signs) != ACTION_DIM or any(
             s not in (-1.0, 1.0) for s in self.joint_signs
         ):
@@ -52,7 +70,13 @@ class WalkTaskConfig:
 
 
 #: Simulator settings presets every backend knows (see each backend's docstring).
-SIM_SETTINGS: tuple[str, ...] = ("bipedbench", "roboschool", "roboschool-mjcf", "webots")
+SIM_SETTINGS: tuple[str, ...] = (
+    "bipedbench",
+    "roboschool",
+    "roboschool-mjcf",
+    "webots",
+    "webots-soft",
+)
 
 
 @dataclass(frozen=True)
@@ -66,7 +90,8 @@ class RobotModel:
             (:data:`SIM_SETTINGS`): ``"bipedbench"``, ``"roboschool"`` for PyBullet's
             settings as pybullet_envs sets them, ``"roboschool-mjcf"``: those, and the
             robot built by PyBullet's MJCF importer (Walker2d v2), or ``"webots"`` for
-            servo-driven robots (Atlas v1: 20 solver iterations on PyBullet).
+            servo-driven robots (Atlas v1: 20 solver iterations on PyBullet), ``"webots-soft"``
+            for Atlas v2 (the same without PyBullet's warm starting).
     """
 
     description: RobotDescription

@@ -66,11 +66,12 @@ ROBOTS: Registry[RobotSpec] = Registry("robot")
 
 def _register_builtin() -> None:
     from bipedbench.robots.atlas import atlas_v0, atlas_v1
+    from bipedbench.robots.atlas_v2 import atlas_v2
     from bipedbench.robots.walker2d import walker2d_v0, walker2d_v1, walker2d_v2
 
     versions = {"v0": walker2d_v0, "v1": walker2d_v1, "v2": walker2d_v2}
     ROBOTS.register("walker2d", RobotSpec("Walker2d", versions))
-    ROBOTS.register("atlas", RobotSpec("Atlas", {"v0": atlas_v0, "v1": atlas_v1}))
+    ROBOTS.register("atlas", RobotSpec("Atlas", {"v0": atlas_v0, "v1": atlas_v1, "v2": atlas_v2}))
 
 
 _register_builtin()

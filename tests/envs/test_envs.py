@@ -176,8 +176,12 @@ def test_same_seed_gives_the_same_first_observation_on_both_backends(make_env, v
 # gives 0, a sign flip ≈ 1 and a factor-2 scale ≥ 1/3. Measured at this commit: Walker2d ≤ 0.22
 # on every channel (v1, v2), Atlas ≤ 0.28 except the left ankle's velocity (0.41): the feet of
 # the fused Atlas links make and break contact at different steps on the two simulators.
+# Atlas-v2 (the authors' layout: vertical speed in 4, their radial speed in 5): ≤ 0.09 on every
+# channel but the height (0.39): its soft contact sinks ≈ 1 mm on PyBullet and hardly at all on
+# MuJoCo (Atlas-v2's docstring), and the height moves by millimetres in ten steps.
 MOVING = [0, 3, 5, 7, *range(8, 20)]  # height, velocities, pitch, joints (not the contacts)
-MOTION_TOLERANCE = {"walker2d": {}, "atlas": {19: 0.5}}
+MOVING_WEBOTS = [0, 3, 4, 7, *range(8, 20)]
+MOTION_TOLERANCE = {"walker2d": {}, "atlas": {19: 0.5}, "atlas-v2": {0: 0.5}}
 
 
 def _disagreement_in_motion(
@@ -201,13 +205,14 @@ def _disagreement_in_motion(
 
 
 @pytest.mark.parametrize(("robot", "version"), [*(("walker2d", v) for v in ("v1", "v2")),
-                                                ("atlas", None)])  # fmt: skip
+                                                ("atlas", "v1"), ("atlas", "v2")])  # fmt: skip
 def test_backends_agree_in_motion(make_env, robot, version):
     """The same actions move every observation entry the same way on both simulators (a
     sign, scale or frame error in one backend's state shows here, not at reset)."""
     disagreement, flipped = _disagreement_in_motion(make_env, robot, version)
-    for ch in MOVING:
-        limit = MOTION_TOLERANCE[robot].get(ch, 0.3)
+    tolerance = MOTION_TOLERANCE.get(f"{robot}-{version}", MOTION_TOLERANCE[robot])
+    for ch in MOVING_WEBOTS if (robot, version) == ("atlas", "v2") else MOVING:
+        limit = tolerance.get(ch, 0.3)
         assert disagreement[ch] <= limit, f"observation {ch}: {disagreement[ch]:.2f} > {limit}"
         assert flipped[ch] > 0.8, f"observation {ch} hardly moves: the check could not fail"
 

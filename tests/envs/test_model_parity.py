@@ -68,7 +68,10 @@ def test_backends_agree_on_model_figures(figures, name):
     assert mj.joint_ranges.keys() == pb.joint_ranges.keys()
     for name, (lo, hi) in mj.joint_ranges.items():
         assert pb.joint_ranges[name] == pytest.approx((lo, hi), abs=angle), name
-        assert desc.joint(name).range == pytest.approx((lo, hi), abs=1e-9), name
+        if desc.joint(name).limited:
+            assert desc.joint(name).range == pytest.approx((lo, hi), abs=1e-9), name
+        else:  # no hard stop on either simulator (Atlas-v2)
+            assert (lo, hi) == (-np.inf, np.inf), name
         np.testing.assert_allclose(
             mj.joint_anchors[name], pb.joint_anchors[name], atol=1e-6, err_msg=name
         )

@@ -158,9 +158,10 @@ def test_env_kwargs_and_reset_options_are_checked():
     env.close()
 
 
-def test_latest_walker2d_is_v2_and_atlas_is_v1():
+def test_latest_walker2d_is_v2_and_atlas_is_v2():
     assert bipedbench.env_id("walker2d", "pybullet") == V2["pybullet"]
-    assert bipedbench.env_id("atlas", "pybullet") == "bipedbench/Atlas-pybullet-v1"
+    assert bipedbench.env_id("atlas", "pybullet") == "bipedbench/Atlas-pybullet-v2"
+    assert "bipedbench/Atlas-pybullet-v1" in bipedbench.registered_env_ids()
     assert "bipedbench/Atlas-pybullet-v0" in bipedbench.registered_env_ids()
     assert "bipedbench/Walker2d-pybullet-v0" in bipedbench.registered_env_ids()
 
