@@ -86,6 +86,10 @@ class PyBulletSettings:
             its joint (:func:`build_urdf`).
         importer_density: the density the importer computes masses from (importer layout).
         solver_iterations: the constraint solver's iterations per physics step.
+        implicit_cylinders: cylinders are Bullet's exact shape
+            (``URDF_USE_IMPLICIT_CYLINDER``), not PyBullet's default convex hull of a
+            tessellated cylinder, which its 1 mm collision margin makes 1 mm fatter (measured:
+            Atlas-v2's heel and toe rods reached 1 mm below its sole).
         cold_contacts: every physics step starts from fresh contact manifolds (the robot is
             lifted clear of the floor through a collision pass, then put back). PyBullet keeps
             its manifolds through ``restoreState``, and with soft contacts (a contact
@@ -103,6 +107,7 @@ class PyBulletSettings:
     importer_layout: bool = False
     importer_density: float = 1000.0
     solver_iterations: int = SOLVER_ITERATIONS
+    implicit_cylinders: bool = False
     cold_contacts: bool = False
 
 
@@ -127,7 +132,9 @@ SETTINGS: dict[str, PyBulletSettings] = {
     "webots": PyBulletSettings(solver_iterations=20),
     # Atlas v2 (servos, soft contacts): as "webots", with fresh contact manifolds every
     # physics step, so that resets and restores are history-free
-    "webots-soft": PyBulletSettings(solver_iterations=20, cold_contacts=True),
+    "webots-soft": PyBulletSettings(
+        solver_iterations=20, implicit_cylinders=True, cold_contacts=True
+    ),
 }
 
 
@@ -427,6 +434,8 @@ class PyBulletBackend:
             p.setPhysicsEngineParameter(restitutionVelocityThreshold=soft.bounce_velocity)
 
         flags = pybullet.URDF_USE_INERTIA_FROM_FILE
+        if config.implicit_cylinders:
+            flags |= pybullet.URDF_USE_IMPLICIT_CYLINDER
         if robot.self_collision:
             flags |= (
                 pybullet.URDF_USE_SELF_COLLISION
