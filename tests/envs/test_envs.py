@@ -177,11 +177,12 @@ def test_same_seed_gives_the_same_first_observation_on_both_backends(make_env, v
 # on every channel (v1, v2), Atlas ≤ 0.28 except the left ankle's velocity (0.41): the feet of
 # the fused Atlas links make and break contact at different steps on the two simulators.
 # Atlas-v2 (the authors' layout: vertical speed in 4, their radial speed in 5): ≤ 0.09 on every
-# channel but the height (0.39): its soft contact sinks ≈ 1 mm on PyBullet and hardly at all on
-# MuJoCo (Atlas-v2's docstring), and the height moves by millimetres in ten steps.
+# channel but the height (0.39) and the vertical speed (0.34): its soft contact sinks ≈ 1 mm on
+# PyBullet and hardly at all on MuJoCo (Atlas-v2's docstring), and the height moves by
+# millimetres in ten steps.
 MOVING = [0, 3, 5, 7, *range(8, 20)]  # height, velocities, pitch, joints (not the contacts)
 MOVING_WEBOTS = [0, 3, 4, 7, *range(8, 20)]
-MOTION_TOLERANCE = {"walker2d": {}, "atlas": {19: 0.5}, "atlas-v2": {0: 0.5}}
+MOTION_TOLERANCE = {"walker2d": {}, "atlas": {19: 0.5}, "atlas-v2": {0: 0.5, 4: 0.5}}
 
 
 def _disagreement_in_motion(
