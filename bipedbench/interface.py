@@ -142,6 +142,10 @@ class Backend(Protocol):
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """Body name → (position (3,), quaternion (w, x, y, z)) of each body's frame."""
 
+    def momentum(self) -> np.ndarray:
+        """The robot's total linear momentum (3,), N s, in the current state (what a push
+        delivered: ``bipedbench.experiments.robustness.push_momentum``)."""
+
     def model_figures(self) -> ModelFigures:
         """The model's mass properties and joint limits as read from the simulator."""
 

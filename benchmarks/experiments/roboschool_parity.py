@@ -1,7 +1,12 @@
 """Live parity of ``bipedbench/Walker2d-pybullet-v2`` with Roboschool's walker: the table
-(the machinery is :mod:`bipedbench.envs.roboschool_parity`, which says what it needs)::
+(the machinery is :mod:`benchmarks.lib.roboschool_parity`, which says what it needs)::
 
     python -m benchmarks.experiments.roboschool_parity --write
+    python -m benchmarks.experiments.roboschool_parity --check   # the test's few episodes
+
+``--check`` exits 1 naming each paired episode that is not the same simulation (joint angles
+and speeds to the last bit, the same length, every reward term within 1e-4), and 2 when
+pybullet_envs cannot run here.
 
 Target: |paired return difference| ≤ 0.1 per policy; the independent mean random and zero
 returns within one standard error of each other.
@@ -12,10 +17,11 @@ from __future__ import annotations
 import argparse
 import math
 import platform
+import sys
 
 import numpy as np
 
-from bipedbench.envs.roboschool_parity import (
+from benchmarks.lib.roboschool_parity import (
     BIPEDBENCH_ID,
     POLICIES,
     ROBOSCHOOL_ID,
@@ -101,6 +107,32 @@ def _paired_summary(rows: list[PairedRow]) -> str:
     )
 
 
+#: The paired episodes per policy that ``--check`` runs (the test's).
+CHECK_EPISODES = {"random": 3, "zero": 2, "const +0.3": 2, "const +1": 1, "sine": 1}
+
+
+def check() -> int:
+    """The paired episodes of :data:`CHECK_EPISODES`; 0 when each is the same simulation."""
+    failures = []
+    rows = paired_rows(CHECK_EPISODES)
+    for row in rows:
+        if row.max_joint_diff != 0.0:
+            failures.append(f"{row.policy}: joint states differ by {row.max_joint_diff:.3g}")
+        if row.max_length_diff != 0:
+            failures.append(f"{row.policy}: lengths differ by {row.max_length_diff}")
+        if row.max_return_diff > 1e-4:
+            failures.append(f"{row.policy}: returns differ by {row.max_return_diff:.3g}")
+        for theirs, ours in zip(row.roboschool, row.bipedbench, strict=True):
+            worst = float(np.max(np.abs(np.asarray(ours.terms) - np.asarray(theirs.terms))))
+            if worst > 1e-4:
+                failures.append(f"{row.policy}: a reward term differs by {worst:.3g}")
+    for failure in failures:
+        print(failure)
+    episodes = sum(r.episodes for r in rows)
+    print(f"parity: {episodes} paired episodes, {len(failures)} failure(s)")
+    return 1 if failures else 0
+
+
 START = "<!-- roboschool_parity:start -->"
 END = "<!-- roboschool_parity:end -->"
 
@@ -112,13 +144,20 @@ def main() -> None:
         "--independent", type=int, default=400, help="Independent episodes per env and policy."
     )
     parser.add_argument("--write", action="store_true", help="Update benchmarks/RESULTS.md.")
+    parser.add_argument(
+        "--check", action="store_true", help="Only the test's paired episodes; exit 1 on a miss."
+    )
     args = parser.parse_args()
     reason = roboschool_available()
     if reason is not None:
-        raise SystemExit(
+        print(
             f"pybullet_envs' {ROBOSCHOOL_ID} is not available here ({reason}); "
-            "see the install lines at the top of this file"
+            "see the install lines at the top of benchmarks/lib/roboschool_parity.py",
+            file=sys.stderr,
         )
+        raise SystemExit(2)
+    if args.check:
+        raise SystemExit(check())
     rows = paired_rows(dict.fromkeys(POLICIES, args.paired))
     indep = {p: independent(p, args.independent) for p in ("random", "zero")}
     table = report(rows, indep)

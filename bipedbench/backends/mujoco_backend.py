@@ -429,6 +429,12 @@ class MujocoBackend:
         d = self._data
         return {n: (d.xpos[i].copy(), d.xquat[i].copy()) for n, i in self._body_ids.items()}
 
+    def momentum(self) -> np.ndarray:
+        # subtree_linvel from the velocities mj_step1 left (a derived field; the dynamics
+        # never read it)
+        mujoco.mj_subtreeVel(self._model, self._data)
+        return self._data.subtree_linvel[self._torso] * self._model.body_subtreemass[self._torso]
+
     def model_figures(self) -> ModelFigures:
         data = mujoco.MjData(self._model)
         mujoco.mj_forward(self._model, data)

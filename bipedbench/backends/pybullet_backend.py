@@ -769,6 +769,15 @@ class PyBulletBackend:
             )
         return out
 
+    def momentum(self) -> np.ndarray:
+        total = np.zeros(3)
+        for link in self._link_index.values():
+            state = self._p.getLinkState(
+                self._body, link, computeLinkVelocity=1, computeForwardKinematics=1
+            )
+            total += self._p.getDynamicsInfo(self._body, link)[0] * np.asarray(state[6])
+        return total
+
     def model_figures(self) -> ModelFigures:
         """Figures per description body.
 

@@ -1,8 +1,8 @@
 """The Gymnasium env, written once for every robot and backend, and what it is built from:
 ``biped_env.py`` (``BipedEnv``, the env ids and their registration), ``task.py``
 (observation, default reward, termination from a backend's state), ``perturbations.py``,
-``wrappers.py`` (the gait reward for other libraries) and ``roboschool_parity.py`` (Roboschool's
-walker side by side)."""
+and ``wrappers.py`` (the gait reward for other libraries). The Roboschool parity harness lives
+beside its benchmark (``benchmarks/lib/roboschool_parity.py``)."""
 
 from bipedbench.envs.biped_env import (
     BipedEnv,

@@ -1,7 +1,8 @@
 """Gymnasium environments: one env class for every robot × backend.
 
 Ids: ``bipedbench/<Robot>-<backend>-<version>`` (e.g. ``bipedbench/Walker2d-mujoco-v2``),
-registered on ``import bipedbench``, one per robot × backend × released version. An id
+registered on ``import bipedbench`` (``bipedbench.env_ids``), one per robot × backend ×
+released version. An id
 never changes behaviour in place: any change of observation, reward, dynamics or
 termination gets a new version, and the old one stays registered.
 """
@@ -9,7 +10,6 @@ termination gets a new version, and the old one stays registered.
 from __future__ import annotations
 
 import collections
-import functools
 import math
 import warnings
 from collections.abc import Mapping
@@ -19,7 +19,8 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from bipedbench.backends import BACKENDS, make_backend
+from bipedbench.backends import make_backend
+from bipedbench.env_ids import env_id, register_envs, registered_env_ids
 from bipedbench.envs.perturbations import Perturbation
 from bipedbench.envs.task import ACTION_DIM, OBS_CLIP, OBS_DIM, WalkTask
 from bipedbench.interface import BipedState, Snapshot
@@ -28,28 +29,6 @@ from bipedbench.robots.description import torque_limit
 from bipedbench.robots.registry import ROBOTS
 
 _REWARD_KEYS = tuple(f"reward_{t}" for t in DEFAULT_TERMS)
-
-
-def env_id(robot: str, backend: str, version: str | None = None) -> str:
-    """The Gymnasium id of ``robot`` on ``backend`` at ``version`` (default: the robot's
-    latest); unknown names raise ``ValueError``."""
-    spec = ROBOTS.get(robot)
-    BACKENDS.get(backend)
-    version = version or spec.latest
-    if version not in spec.versions:
-        known = ", ".join(sorted(spec.versions))
-        raise ValueError(f"{spec.env_name} has no version {version!r}; known: {known}")
-    return f"bipedbench/{spec.env_name}-{backend}-{version}"
-
-
-def registered_env_ids() -> list[str]:
-    """Every bipedbench env id, sorted."""
-    return sorted(
-        env_id(r, b, v)
-        for r in ROBOTS.names()
-        for v in ROBOTS.get(r).versions
-        for b in BACKENDS.names()
-    )
 
 
 @dataclass(frozen=True)
@@ -68,13 +47,19 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     """A planar biped walking forward, on any backend (Roboschool's locomotion task).
 
     ## Robots
+    Each robot's figures, versions and the decisions behind them are documented with the
+    robot (its module docstring), not here:
     - ``walker2d``: Roboschool's Walker2d (``Walker2DBulletEnv-v0``), torque control,
-      control step 0.0165 s = 4 physics steps. v1 (the latest) is Roboschool's walker as
-      pybullet_envs simulates it (see "Walker2d v1" below); v0 is bipedbench's first
-      model of it. See ``bipedbench/robots/walker2d.py``.
-    - ``atlas``: the boom-constrained Atlas v4, position targets, control step 4 ms =
-      4 physics steps: v1 (the latest) with the authors' Webots servos ("Atlas v1" below),
-      v0 with stiff PD control ("Atlas" below). See ``bipedbench/robots/atlas.py``.
+      control step 0.0165 s = 4 physics steps. v2 (the latest) and v1 are Roboschool's
+      walker as pybullet_envs simulates it; v0 is bipedbench's first model of it
+      (``bipedbench/robots/walker2d.py``).
+    - ``atlas``: a boom-constrained (sagittal-plane) Atlas, position targets, control step
+      4 ms = 4 physics steps. **v2 (the latest) is the paper's robot**: the authors' Webots
+      Atlas, 65.95 kg without arms, with Webots' placeholder inertias, its changed foot, no
+      hard stops, Webots' soft contact, servos and the authors' observation
+      (``bipedbench/robots/atlas_v2.py``). v1 gives those servos and the authors' task to
+      Roboschool's 182 kg Atlas v4; v0 drives that Atlas with stiff PD control
+      (``bipedbench/robots/atlas.py``). Kept for comparison and for their committed runs.
 
     ## Env kwargs
     - ``joint_ranges`` (Walker2d v1): ``"paper"`` (default) — hip −25°…115°, knee
@@ -124,6 +109,12 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
 
     Joint angles use the paper's convention: flexion / dorsiflexion positive.
 
+    Atlas-v2 fills the same 22 entries the way the authors' Webots env does
+    (``WalkTaskConfig.observation = "webots"``): 1, 2 are 0; 3, 4, 5 are 0.3 · (forward,
+    vertical, lateral) speed; 6, 7 are roll / π and pitch / π; each joint's angle is
+    normalised as theirs (hip (q − 35°) / 80°, knee 1 − q / 75°, ankle q / 45°) and its speed
+    is 0.5 · dt · q̇ over that scale.
+
     ## Rewards
     The default reward r^d of Roboschool, the sum of (each also in ``info`` as
     ``reward_<name>``; they add up to the reward):
@@ -167,136 +158,10 @@ class BipedEnv(gym.Env[np.ndarray, np.ndarray]):
     backends are therefore not comparable with each other; bipedbench reports the backend
     with every score.
 
-    ## Atlas
-    ``bipedbench/Atlas-mujoco-v0`` and ``bipedbench/Atlas-pybullet-v0``.
-    - Model: the Atlas v4 URDF ``atlas_v4_with_multisense.urdf`` of ``roboschool==1.0.49``
-      (ankle efforts cut to 92 N m there), written out as bipedbench's own description by
-      ``tools/gen_atlas.py``: 31 bodies, 182.42 kg, full inertia tensors, box / cylinder /
-      sphere collision primitives. The boom is slide x, slide z, hinge y at the pelvis
-      origin. Only the six sagittal leg joints move; every other joint is locked at 0,
-      except ``l_arm_shx`` / ``r_arm_shx`` at −1.3 / +1.3 rad (arms down, not T-pose).
-      Self-collision is on, except between a body and its ancestors (and what is rigidly
-      attached to them); the feet collide with the floor.
-    - Action: six joint-angle targets; ``a`` in [−1, 1] maps linearly onto the paper's
-      ranges (hip −25°…115°, knee 0°…150°, ankle ±45°, flexion / dorsiflexion positive;
-      the URDF's hip and ankle axes are flipped for that), so ``obs[8:20:2]`` as the action
-      targets the current angles. PD at every physics step, the same law on both
-      backends: ``τ = clip(kp (target − q) − kd q̇, ±effort)``, kp / kd = 5000 / 200
-      (hip), 5000 / 150 (knee), 4000 / 15 (ankle) in N m/rad, N m s/rad; efforts are the
-      URDF's 840 / 890 / 92 N m. The two ankles together (8000 N m/rad) are stiffer than
-      gravity's pull on the body over them (m g L ≈ 1970 N m/rad); the hips and knees sag
-      a few hundredths of a radian when standing; kd damps the swing leg about critically.
-    - Reset: hip 0.15, knee 0.3, ankle 0.15 rad (soles level, a few mm above the floor,
-      centre of mass over the ankles) + uniform(−0.02, 0.02) rad per joint. Holding that
-      pose (a constant action) balances open-loop: over seeds 0–19 it stood ≥ 2.4 s every
-      time and the whole 4 s episode in 15 (MuJoCo) / 17 (PyBullet) of 20. Feeding back
-      ``obs[8:20:2]`` every step makes the PD a pure damper (the target follows the
-      sagging joint): the robot sinks and falls after about 1.5 s.
-    - Reward: r^d with the alive threshold 0.6 m on the pelvis origin (≈ 0.93 m when
-      standing; about where Walker2d's 0.8 / 1.25 ratio puts it; the Webots original used
-      0.5 on its own height measure) and |pitch| < 1 rad; joints_at_limit −0.2 per joint
-      (the original Webots code); ``feet_collision`` can be non-zero (self-collision).
-    - Episode end as above: alive < 0 (pelvis below 0.6 m or |pitch| ≥ 1 rad), a
-      simulator instability (none in 1000 random-action episodes on either backend,
-      ``benchmarks/RESULTS.md``), or 1000 steps (4 s).
-    - Known differences: PyBullet simulates the locked bodies fused into 7 links (exact:
-      same masses, centres of mass and inertias, tested); MuJoCo keeps all 31 bodies.
-      PyBullet caps joint speeds at 100 rad/s (its default); MuJoCo does not (random
-      actions swing the light feet up to ≈ 200 rad/s). MuJoCo integrates joint damping and
-      the PD's kd implicitly (``implicitfast``), PyBullet explicitly; contacts and limits
-      differ as for every robot (above). No armature on either backend.
-
-    ## Atlas v1: the authors' Webots robot
-    ``bipedbench/Atlas-mujoco-v1`` and ``bipedbench/Atlas-pybullet-v1``: v0's robot (the same
-    bodies, masses, inertias, geometry, joint ranges, boom, friction, 4 ms control step of
-    4 physics steps, 1000-step episodes) with the actuation and task of the authors' Webots
-    env (hzm2016/SAC-AWMP at 72effa9: ``code/webots/atlas_boom/controllers/rl/gym_webots.py``
-    and ``worlds/atlas_change_foot.wbt``). Each difference from v0, as decided:
-    - **Actuation, matched.** The authors call ``setPosition(mid + half-range · a)`` on each
-      leg pitch motor. A Webots position motor commands, at every physics step, the joint
-      velocity v = P · (target − q), P = 10 s⁻¹ (the default ``controlPID``; the world sets
-      none), clipped to ``maxVelocity`` = 12 rad/s, and the physics engine's joint motor
-      holds v with at most the motor's torque. Here that law
-      (:class:`bipedbench.robots.description.ServoActuator`) at every 1 ms physics step:
-      PyBullet's velocity motor (the same kind of solver constraint as Webots' ODE motor)
-      with the torque limit as its force, and 20 solver iterations (with Roboschool's 5 the
-      servos cannot hold a standing pose: it creeps and falls at step 906); MuJoCo, the
-      same kind of constraint: friction loss (MuJoCo's force-bounded velocity constraint,
-      solved with the contacts) on a tendon that couples the joint to a rotor turning at
-      the commanded velocity (``backends/mujoco_backend.py``, ``_add_servo``). A velocity
-      actuator with ``forcerange`` was measured and rejected: MuJoCo clamps its explicit
-      force kv · (command − q̇) and drops its implicit term when clamped, so a stiff kv
-      chatters between ± the limit (a lifted foot's 0.1 rad ankle step overshot 4-fold)
-      and a soft one is no velocity constraint. Webots evaluates the law every 4 ms (its
-      basic time step);
-      here every 1 ms (the lag is the same to 0.1 %). So a small target step is followed as
-      a first-order lag of 0.1 s, a large one at 12 rad/s, and exploration noise on the
-      targets reaches the joints filtered rather than as torque spikes. Tests read all of
-      this back from each simulator.
-    - **Torque limits, matched**: the world's ``maxTorque``, hip pitch 260, knee 220, ankle
-      pitch 220 N m (v0: the URDF's 840 / 890 / 92).
-    - **Reset, matched**: every joint at 0 (straight legs, soles level, 1.9 mm above the
-      floor, centre of mass 6 mm ahead of the ankles), all velocities 0, **no noise**: every
-      episode starts from the same state whatever the seed, as the authors' (their robot
-      settles 40 ms at q = 0 after a physics reset). So the deterministic evaluation
-      episodes of one policy are identical. Holding q = 0 stands the whole 1000 steps on
-      both simulators.
-    - **Alive, matched**: +1 while the pelvis (the authors' GPS) is above 0.5 m and
-      |pitch| < 1 rad, else −1 and the episode ends (v0: 0.6 m).
-    - **Electricity, matched**: −2 · mean|τ/τ_max · s| − 0.1 · mean (τ/τ_max)², τ the
-      torque the motors applied (their torque feedback; ``BipedState.joint_torque``) and s the
-      authors' joint speed, half the change of the normalised angle over the control step
-      (0.5 · dt · q̇ / half-range). v0 uses the action and 0.1 · q̇, which for position
-      targets charges every target away from mid-range: a pull towards a crouch.
-    - **Feet collision, matched**: 0 (the authors' ``feet_collision_cost = 0``).
-    - **Joints at limit, kept** (the same in both): −0.2 per joint beyond 0.99 of its range,
-      so straight knees at their 0° limit cost 0.4 per step, as in the authors' env.
-    - **Progress, kept**: the change of −(distance to a target 1 km ahead)/dt at the
-      pelvis, which on the boom is the pelvis's forward speed, m/s; the authors measure the
-      speed along their boom's tangent from the GPS. Their boom has a 20 m radius; ours is
-      a planar constraint (an infinite radius).
-    - **Joint ranges, kept**: the paper's (hip −25°…115°, knee 0°…150°, ankle ±45°), over
-      which the action maps and the observation normalises. The authors' world limits the
-      motors to hip −30°…100°, knee 0°…140°, ankle ±40° and maps the action over those,
-      while normalising the observation over the paper's ranges.
-    - **Observation, kept**: the suite's 22-dim layout (one layout for every robot); the
-      authors' differs in scaling (pitch / π, joint speed as above).
-
-    ## Walker2d v2 (and v1): Roboschool's walker
-    ``bipedbench/Walker2d-{pybullet,mujoco}-v2`` reproduce pybullet_envs'
-    ``Walker2DBulletEnv-v0`` (pybullet 3.2.7): the inertias PyBullet's MJCF importer gives
-    walker2d.xml's capsules (the box inertia of each capsule's bounding box grown by 0.04 m
-    per side; pitch inertias torso / thigh / shank / foot 0.1126 / 0.1452 / 0.1069 /
-    0.0528 kg m²), no joint damping or armature (the importer drops both), the planar
-    hinge on the floor 1.25 m below the torso centre (where the MJCF puts it), gravity
-    9.8 m/s², friction 0.8 × 0.8, Roboschool's progress potential over its 17 parts,
-    foot contacts observed one step late (``obs[20:22]`` is the previous step's; zeros at
-    reset and after the first step), and on PyBullet the ``"roboschool"`` simulator
-    settings: link damping 0.04 (PyBullet's default), contact ERP 0.9, one
-    ``stepSimulation`` of 4 internal substeps per control step with the torques set once,
-    and the torso pose, part positions and contacts read as that call leaves them (one
-    substep stale); v2 has PyBullet build the robot with its own MJCF importer, from a
-    model written like walker2d.xml (global coordinates, inertia from the geoms), as
-    pybullet_envs does (``"roboschool-mjcf"`` settings). With ``joint_ranges="roboschool"``
-    it is the stock model, and ``benchmarks/experiments/roboschool_parity.py`` runs both side
-    by side: the two simulations are identical to the last bit (``benchmarks/RESULTS.md``).
-
-    Known differences from pybullet_envs' walker:
-    - ``electricity`` uses the action clipped to [−1, 1]; Roboschool uses the raw action
-      (they differ only for out-of-range actions, which both clip before applying).
-    - bipedbench computes rewards and observations in float64 (Roboschool: joint terms in
-      float32): from the same simulator state they differ by rounding (≤ ~1e-6).
-    - v1 builds PyBullet's robot from a URDF with exact numbers (the importer parses the
-      MJCF in float32 and lays the links out differently): its paired episodes agree with
-      Roboschool's to < 1e-4 in most episodes, a few drift apart after a foot–floor
-      contact; independent-seed means agree within their standard errors. v2 removes that.
-    - Roboschool's first episode after loading reads the link poses from before its reset
-      (its first progress term is off); bipedbench has no such first-episode effect.
-    - On MuJoCo, v1 and v2 are the same model (figures, hinge, gravity, friction, potential, late
-      contacts), but MuJoCo's contacts, limits and integrator are its own, so its scores
-      are not comparable with PyBullet's; there is no link damping and no stale read.
-
     ## Version history
+    - v2 (Atlas): the authors' Webots robot, body and all (``bipedbench/robots/atlas_v2.py``);
+      its observation is the authors' (``WalkTaskConfig.observation = "webots"``: pitch and
+      roll / π, their speeds' order, their joint normalisation and speed); v0, v1 unchanged.
     - v1 (Atlas): the authors' Webots servos, torque limits, reset, alive rule,
       electricity and feet-collision cost ("Atlas v1" above); v0 unchanged.
     - v2 (Walker2d only): v1 with PyBullet's robot built by PyBullet's MJCF importer
@@ -580,18 +445,12 @@ def make(
         raise
 
 
-def register_envs() -> None:
-    """Registers every robot × backend × version id with Gymnasium (idempotent)."""
-    for robot in ROBOTS.names():
-        spec = ROBOTS.get(robot)
-        for version in spec.versions:
-            for backend in BACKENDS.names():
-                eid = env_id(robot, backend, version)
-                if eid in gym.registry:
-                    continue
-                gym.register(
-                    id=eid,
-                    entry_point=functools.partial(make, (robot, backend, version)),
-                    kwargs={"robot": robot, "backend": backend, "version": version},
-                    max_episode_steps=spec.model(version).task.max_episode_steps,
-                )
+__all__ = [
+    "BipedEnv",
+    "EnvSnapshot",
+    "env_id",
+    "make",
+    "register_envs",
+    "registered_env_ids",
+    "validate_action",
+]

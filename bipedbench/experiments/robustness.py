@@ -434,53 +434,39 @@ def push_recovery(
     return PushRecovery(backend, direction, lo, hi, probes)
 
 
-def mujoco_push_momentum(impulse: float, divisions: int = 1) -> np.ndarray:
-    """The (x, z) momentum of Walker2d-mujoco-v2 one control step after a pure +x push of
-    ``impulse`` N s on the torso, in zero gravity from rest, the time step divided by
-    ``divisions`` (``benchmarks/experiments/push_momentum.py``; the push tests). It reaches
-    into the backend's MuJoCo model on purpose: gravity off, the push as a raw force."""
-    import gymnasium as gym
-    import mujoco
+def push_momentum(backend: str, impulse: float, divisions: int = 1) -> np.ndarray:
+    """The (x, z) momentum of Walker2d-v2 one control step after a pure +x push of
+    ``impulse`` N s on the torso, in zero gravity from rest (its seed-0 reset pose), with the
+    physics step divided by ``divisions`` (``benchmarks/experiments/push_momentum.py``; the
+    push tests). Built through the backend interface: the robot without gravity, the env's
+    push, the backend's momentum."""
+    from bipedbench.backends import make_backend
+    from bipedbench.envs.biped_env import BipedEnv
+    from bipedbench.robots.registry import ROBOTS
 
-    import bipedbench
-
-    env = gym.make(bipedbench.env_id("walker2d", "mujoco", "v2")).unwrapped
+    env = BipedEnv("walker2d", backend, "v2")
     env.reset(seed=0)
-    b = env.backend
-    model, data = b._model, b._data
-    model.opt.gravity[:] = 0.0
-    data.qvel[:] = 0.0
-    model.opt.timestep = env.robot.physics_dt / divisions
-    mujoco.mj_forward(model, data)
-    for k in range(env.robot.substeps * divisions):
-        data.xfrc_applied[b._torso, 0] = impulse / env.robot.physics_dt if k < divisions else 0.0
-        mujoco.mj_step(model, data)
-    mujoco.mj_forward(model, data)
-    mujoco.mj_subtreeVel(model, data)
-    out = data.subtree_linvel[b._torso][[0, 2]] * model.body_subtreemass[b._torso]
+    start = env.state.joint_pos.copy()
     env.close()
-    return out
+    model = ROBOTS.get("walker2d").model("v2")
+    robot = dataclasses.replace(
+        model.description, gravity=0.0, substeps=model.description.substeps * divisions
+    )
+    sim = make_backend(backend, robot, model.sim_settings)
+    try:
+        sim.reset(start)
+        sim.push(np.array([impulse, 0.0, 0.0]))
+        sim.step(np.zeros(6))
+        return sim.momentum()[[0, 2]]
+    finally:
+        sim.close()
+
+
+def mujoco_push_momentum(impulse: float, divisions: int = 1) -> np.ndarray:
+    """:func:`push_momentum` on MuJoCo."""
+    return push_momentum("mujoco", impulse, divisions)
 
 
 def pybullet_push_momentum(impulse: float) -> np.ndarray:
-    """As :func:`mujoco_push_momentum`, on Walker2d-pybullet-v2 through the env's own push."""
-    import gymnasium as gym
-
-    import bipedbench
-
-    env = gym.make(
-        bipedbench.env_id("walker2d", "pybullet", "v2"),
-        perturbation={"push_impulse": impulse, "push_steps": (1,)},
-    ).unwrapped
-    env.reset(seed=0)
-    b = env.backend
-    b._p.setGravity(0, 0, 0)
-    for joint in range(b._p.getNumJoints(b._body)):
-        b._p.resetJointState(b._body, joint, b._p.getJointState(b._body, joint)[0], 0.0)
-    env.step(np.zeros(6))
-    total = np.zeros(3)
-    for link in b._link_index.values():
-        state = b._p.getLinkState(b._body, link, computeLinkVelocity=1, computeForwardKinematics=1)
-        total += b._p.getDynamicsInfo(b._body, link)[0] * np.array(state[6])
-    env.close()
-    return total[[0, 2]]
+    """:func:`push_momentum` on PyBullet (at the env's own time step)."""
+    return push_momentum("pybullet", impulse)

@@ -26,6 +26,101 @@ rule and electricity; see ``BipedEnv``'s "Atlas v1". v0 (``ATLAS``) is described
 v0 control: PD position control, ``τ = clip(kp (target − q) − kd q̇, ±effort)`` at every
 physics step, with the URDF efforts as torque limits (hpy 840, kny 890, aky 92 N m). See
 ``GAINS`` for the gains and why; the control step is the paper's Webots 4 ms.
+
+## Atlas v0 in detail
+``bipedbench/Atlas-mujoco-v0`` and ``bipedbench/Atlas-pybullet-v0``.
+- Model: the Atlas v4 URDF ``atlas_v4_with_multisense.urdf`` of ``roboschool==1.0.49``
+  (ankle efforts cut to 92 N m there), written out as bipedbench's own description by
+  ``tools/gen_atlas.py``: 31 bodies, 182.42 kg, full inertia tensors, box / cylinder /
+  sphere collision primitives. The boom is slide x, slide z, hinge y at the pelvis
+  origin. Only the six sagittal leg joints move; every other joint is locked at 0,
+  except ``l_arm_shx`` / ``r_arm_shx`` at −1.3 / +1.3 rad (arms down, not T-pose).
+  Self-collision is on, except between a body and its ancestors (and what is rigidly
+  attached to them); the feet collide with the floor.
+- Action: six joint-angle targets; ``a`` in [−1, 1] maps linearly onto the paper's
+  ranges (hip −25°…115°, knee 0°…150°, ankle ±45°, flexion / dorsiflexion positive;
+  the URDF's hip and ankle axes are flipped for that), so ``obs[8:20:2]`` as the action
+  targets the current angles. PD at every physics step, the same law on both
+  backends: ``τ = clip(kp (target − q) − kd q̇, ±effort)``, kp / kd = 5000 / 200
+  (hip), 5000 / 150 (knee), 4000 / 15 (ankle) in N m/rad, N m s/rad; efforts are the
+  URDF's 840 / 890 / 92 N m. The two ankles together (8000 N m/rad) are stiffer than
+  gravity's pull on the body over them (m g L ≈ 1970 N m/rad); the hips and knees sag
+  a few hundredths of a radian when standing; kd damps the swing leg about critically.
+- Reset: hip 0.15, knee 0.3, ankle 0.15 rad (soles level, a few mm above the floor,
+  centre of mass over the ankles) + uniform(−0.02, 0.02) rad per joint. Holding that
+  pose (a constant action) balances open-loop: over seeds 0–19 it stood ≥ 2.4 s every
+  time and the whole 4 s episode in 15 (MuJoCo) / 17 (PyBullet) of 20. Feeding back
+  ``obs[8:20:2]`` every step makes the PD a pure damper (the target follows the
+  sagging joint): the robot sinks and falls after about 1.5 s.
+- Reward: r^d with the alive threshold 0.6 m on the pelvis origin (≈ 0.93 m when
+  standing; about where Walker2d's 0.8 / 1.25 ratio puts it; the Webots original used
+  0.5 on its own height measure) and |pitch| < 1 rad; joints_at_limit −0.2 per joint
+  (the original Webots code); ``feet_collision`` can be non-zero (self-collision).
+- Episode end as above: alive < 0 (pelvis below 0.6 m or |pitch| ≥ 1 rad), a
+  simulator instability (none in 1000 random-action episodes on either backend,
+  ``benchmarks/RESULTS.md``), or 1000 steps (4 s).
+- Known differences: PyBullet simulates the locked bodies fused into 7 links (exact:
+  same masses, centres of mass and inertias, tested); MuJoCo keeps all 31 bodies.
+  PyBullet caps joint speeds at 100 rad/s (its default); MuJoCo does not (random
+  actions swing the light feet up to ≈ 200 rad/s). MuJoCo integrates joint damping and
+  the PD's kd implicitly (``implicitfast``), PyBullet explicitly; contacts and limits
+  differ as for every robot (above). No armature on either backend.
+
+## Atlas v1 in detail: the authors' actuation and task on v0's robot
+``bipedbench/Atlas-mujoco-v1`` and ``bipedbench/Atlas-pybullet-v1``: v0's robot (the same
+bodies, masses, inertias, geometry, joint ranges, boom, friction, 4 ms control step of
+4 physics steps, 1000-step episodes) with the actuation and task of the authors' Webots
+env (hzm2016/SAC-AWMP at 72effa9: ``code/webots/atlas_boom/controllers/rl/gym_webots.py``
+and ``worlds/atlas_change_foot.wbt``). Each difference from v0, as decided:
+- **Actuation, matched.** The authors call ``setPosition(mid + half-range · a)`` on each
+  leg pitch motor. A Webots position motor commands, at every physics step, the joint
+  velocity v = P · (target − q), P = 10 s⁻¹ (the default ``controlPID``; the world sets
+  none), clipped to ``maxVelocity`` = 12 rad/s, and the physics engine's joint motor
+  holds v with at most the motor's torque. Here that law
+  (:class:`bipedbench.robots.description.ServoActuator`) at every 1 ms physics step:
+  PyBullet's velocity motor (the same kind of solver constraint as Webots' ODE motor)
+  with the torque limit as its force, and 20 solver iterations (with Roboschool's 5 the
+  servos cannot hold a standing pose: it creeps and falls at step 906); MuJoCo, the
+  same kind of constraint: friction loss (MuJoCo's force-bounded velocity constraint,
+  solved with the contacts) on a tendon that couples the joint to a rotor turning at
+  the commanded velocity (``backends/mujoco_backend.py``, ``_add_servo``). A velocity
+  actuator with ``forcerange`` was measured and rejected: MuJoCo clamps its explicit
+  force kv · (command − q̇) and drops its implicit term when clamped, so a stiff kv
+  chatters between ± the limit (a lifted foot's 0.1 rad ankle step overshot 4-fold)
+  and a soft one is no velocity constraint. Webots evaluates the law every 4 ms (its
+  basic time step);
+  here every 1 ms (the lag is the same to 0.1 %). So a small target step is followed as
+  a first-order lag of 0.1 s, a large one at 12 rad/s, and exploration noise on the
+  targets reaches the joints filtered rather than as torque spikes. Tests read all of
+  this back from each simulator.
+- **Torque limits, matched**: the world's ``maxTorque``, hip pitch 260, knee 220, ankle
+  pitch 220 N m (v0: the URDF's 840 / 890 / 92).
+- **Reset, matched**: every joint at 0 (straight legs, soles level, 1.9 mm above the
+  floor, centre of mass 6 mm ahead of the ankles), all velocities 0, **no noise**: every
+  episode starts from the same state whatever the seed, as the authors' (their robot
+  settles 40 ms at q = 0 after a physics reset). So the deterministic evaluation
+  episodes of one policy are identical. Holding q = 0 stands the whole 1000 steps on
+  both simulators.
+- **Alive, matched**: +1 while the pelvis (the authors' GPS) is above 0.5 m and
+  |pitch| < 1 rad, else −1 and the episode ends (v0: 0.6 m).
+- **Electricity, matched**: −2 · mean|τ/τ_max · s| − 0.1 · mean (τ/τ_max)², τ the
+  torque the motors applied (their torque feedback; ``BipedState.joint_torque``) and s the
+  authors' joint speed, half the change of the normalised angle over the control step
+  (0.5 · dt · q̇ / half-range). v0 uses the action and 0.1 · q̇, which for position
+  targets charges every target away from mid-range: a pull towards a crouch.
+- **Feet collision, matched**: 0 (the authors' ``feet_collision_cost = 0``).
+- **Joints at limit, kept** (the same in both): −0.2 per joint beyond 0.99 of its range,
+  so straight knees at their 0° limit cost 0.4 per step, as in the authors' env.
+- **Progress, kept**: the change of −(distance to a target 1 km ahead)/dt at the
+  pelvis, which on the boom is the pelvis's forward speed, m/s; the authors measure the
+  speed along their boom's tangent from the GPS. Their boom has a 20 m radius; ours is
+  a planar constraint (an infinite radius).
+- **Joint ranges, kept**: the paper's (hip −25°…115°, knee 0°…150°, ankle ±45°), over
+  which the action maps and the observation normalises. The authors' world limits the
+  motors to hip −30°…100°, knee 0°…140°, ankle ±40° and maps the action over those,
+  while normalising the observation over the paper's ranges.
+- **Observation, kept**: the suite's 22-dim layout (one layout for every robot); the
+  authors' differs in scaling (pitch / π, joint speed as above).
 """
 
 from __future__ import annotations

@@ -26,6 +26,40 @@ the floor, as in Roboschool.
   importer from a walker2d.xml-style model (``"roboschool-mjcf"`` settings), so that its
   simulation is pybullet_envs' to the last bit (the importer's float32 numbers, inertia
   rule, massless hinge links, friction and collision margins). MuJoCo: unchanged from v1.
+
+## Walker2d v2 (and v1) in detail: Roboschool's walker
+``bipedbench/Walker2d-{pybullet,mujoco}-v2`` reproduce pybullet_envs'
+``Walker2DBulletEnv-v0`` (pybullet 3.2.7): the inertias PyBullet's MJCF importer gives
+walker2d.xml's capsules (the box inertia of each capsule's bounding box grown by 0.04 m
+per side; pitch inertias torso / thigh / shank / foot 0.1126 / 0.1452 / 0.1069 /
+0.0528 kg m²), no joint damping or armature (the importer drops both), the planar
+hinge on the floor 1.25 m below the torso centre (where the MJCF puts it), gravity
+9.8 m/s², friction 0.8 × 0.8, Roboschool's progress potential over its 17 parts,
+foot contacts observed one step late (``obs[20:22]`` is the previous step's; zeros at
+reset and after the first step), and on PyBullet the ``"roboschool"`` simulator
+settings: link damping 0.04 (PyBullet's default), contact ERP 0.9, one
+``stepSimulation`` of 4 internal substeps per control step with the torques set once,
+and the torso pose, part positions and contacts read as that call leaves them (one
+substep stale); v2 has PyBullet build the robot with its own MJCF importer, from a
+model written like walker2d.xml (global coordinates, inertia from the geoms), as
+pybullet_envs does (``"roboschool-mjcf"`` settings). With ``joint_ranges="roboschool"``
+it is the stock model, and ``benchmarks/experiments/roboschool_parity.py`` runs both side
+by side: the two simulations are identical to the last bit (``benchmarks/RESULTS.md``).
+
+Known differences from pybullet_envs' walker:
+- ``electricity`` uses the action clipped to [−1, 1]; Roboschool uses the raw action
+  (they differ only for out-of-range actions, which both clip before applying).
+- bipedbench computes rewards and observations in float64 (Roboschool: joint terms in
+  float32): from the same simulator state they differ by rounding (≤ ~1e-6).
+- v1 builds PyBullet's robot from a URDF with exact numbers (the importer parses the
+  MJCF in float32 and lays the links out differently): its paired episodes agree with
+  Roboschool's to < 1e-4 in most episodes, a few drift apart after a foot–floor
+  contact; independent-seed means agree within their standard errors. v2 removes that.
+- Roboschool's first episode after loading reads the link poses from before its reset
+  (its first progress term is off); bipedbench has no such first-episode effect.
+- On MuJoCo, v1 and v2 are the same model (figures, hinge, gravity, friction, potential, late
+  contacts), but MuJoCo's contacts, limits and integrator are its own, so its scores
+  are not comparable with PyBullet's; there is no link damping and no stale read.
 """
 
 from __future__ import annotations

@@ -7,6 +7,8 @@ from __future__ import annotations
 import importlib.util
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -18,6 +20,8 @@ from bipedbench.backends import make_backend
 from bipedbench.robots.registry import ROBOTS
 from bipedbench.robots.walker2d import HINGE, ROBOSCHOOL_PARTS
 from tests.conftest import BACKEND_NAMES
+
+ROOT = Path(__file__).resolve().parents[2]
 
 V1 = {b: f"bipedbench/Walker2d-{b}-v1" for b in BACKEND_NAMES}
 V2 = {b: f"bipedbench/Walker2d-{b}-v2" for b in BACKEND_NAMES}
@@ -241,32 +245,20 @@ def test_run_records_the_env_version_and_kwargs(tmp_path):
 # --- live parity with pybullet_envs ----------------------------------------------------
 
 
-def _parity_module():
-    from bipedbench.envs import roboschool_parity
-
-    return roboschool_parity
-
-
-def _roboschool_missing() -> str | None:
-    if importlib.util.find_spec("gym") is None:
-        return "gym 0.23.1 is not installed (bipedbench/envs/roboschool_parity.py: install lines)"
-    return _parity_module().roboschool_available()
-
-
 @pytest.mark.skipif(
-    _roboschool_missing() is not None, reason=f"pybullet_envs unavailable: {_roboschool_missing()}"
+    importlib.util.find_spec("gym") is None,
+    reason="gym 0.23.1 is not installed (benchmarks/lib/roboschool_parity.py: install lines)",
 )
 def test_paired_episodes_match_roboschools_walker():
-    """Same start angles, same actions: bipedbench v1 (joint_ranges="roboschool") and
+    """Same start angles, same actions: bipedbench v2 (joint_ranges="roboschool") and
     pybullet_envs' Walker2DBulletEnv-v0 simulate the same thing to the last bit (joint
-    angles and speeds at every step), and their rewards agree to rounding
-    (benchmarks/experiments/roboschool_parity.py runs the full table)."""
-    parity = _parity_module()
-    rows = parity.paired_rows({"random": 3, "zero": 2, "const +0.3": 2, "const +1": 1, "sine": 1})
-    for row in rows:
-        assert row.max_joint_diff == 0.0, (row.policy, row.max_joint_diff)
-        assert row.max_length_diff == 0, row.policy
-        assert row.max_return_diff <= 1e-4, (row.policy, row.max_return_diff)
-        for theirs, ours in zip(row.roboschool, row.bipedbench, strict=True):
-            # every term, not only the total
-            np.testing.assert_allclose(ours.terms, theirs.terms, atol=1e-4, err_msg=row.policy)
+    angles and speeds at every step), and every reward term agrees to rounding: the parity
+    benchmark's ``--check`` (its harness lives beside it, in benchmarks/lib/)."""
+    done = subprocess.run(
+        [sys.executable, "-m", "benchmarks.experiments.roboschool_parity", "--check"],
+        cwd=ROOT, capture_output=True, text=True,
+    )  # fmt: skip
+    if done.returncode == 2:
+        pytest.skip(f"pybullet_envs unavailable: {done.stderr.strip()}")
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "paired episodes, 0 failure(s)" in done.stdout

@@ -1,6 +1,6 @@
 """Live parity of ``bipedbench/Walker2d-pybullet-v2`` with Roboschool's walker (the
-machinery; ``benchmarks/experiments/roboschool_parity.py`` prints the table, and
-``tests/envs/test_walker2d_v1.py`` checks the paired episodes).
+machinery, beside the benchmark that uses it: ``benchmarks/experiments/roboschool_parity.py``
+prints the table, and with ``--check`` is what ``tests/envs/test_walker2d_v1.py`` runs).
 
 Runs pybullet_envs' ``Walker2DBulletEnv-v0`` and ``bipedbench/Walker2d-pybullet-v2`` with
 ``joint_ranges="roboschool"`` side by side in one process: paired episodes (bipedbench
