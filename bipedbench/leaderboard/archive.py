@@ -301,6 +301,25 @@ def _check_curve(seed: dict[str, Any], steps: int) -> None:
 def tensor_header(data: bytes, what: str) -> dict[str, tuple[str, tuple[int, ...]]]:
     """name → (dtype, shape) from a safetensors file's header, checked against the file:
     bounded header, finite JSON, offsets that tile the data exactly. Nothing is allocated."""
+    return {name: (dtype, shape) for name, (dtype, shape, _) in _tensors(data, what).items()}
+
+
+def tensor_digest(data: bytes, what: str) -> str:
+    """The sha256 of a safetensors file's tensors — each name, dtype, shape and data bytes,
+    in name order — read under :func:`tensor_header`'s checks. Two files holding the same
+    tensors have the same digest whatever their metadata or layout."""
+    header = _tensors(data, what)
+    h = hashlib.sha256()
+    for name in sorted(header):
+        dtype, shape, (a, b) = header[name]
+        h.update(json.dumps([name, dtype, list(shape), b - a]).encode())
+        h.update(memoryview(data)[a:b])
+    return h.hexdigest()
+
+
+def _tensors(data: bytes, what: str) -> dict[str, tuple[str, tuple[int, ...], tuple[int, int]]]:
+    """name → (dtype, shape, (start, end) of its bytes in ``data``) of a safetensors file,
+    after every check of :func:`tensor_header`."""
     if len(data) < 8:
         raise fail("tensors", f"{what} is not valid safetensors (shorter than its header)")
     (n,) = struct.unpack("<Q", data[:8])
@@ -330,7 +349,7 @@ def tensor_header(data: bytes, what: str) -> dict[str, tuple[str, tuple[int, ...
         count = math.prod(shape)
         if offsets[1] - offsets[0] != count * sizes[t["dtype"]]:
             raise fail("tensors", f"{what}: tensor {name[:60]!r}'s size does not match its shape")
-        out[name] = (t["dtype"], tuple(shape))
+        out[name] = (t["dtype"], tuple(shape), (8 + n + offsets[0], 8 + n + offsets[1]))
         spans.append(tuple(offsets))
     spans.sort()
     end = 0

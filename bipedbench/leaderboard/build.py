@@ -5,12 +5,18 @@ an archive that fails in any way — a rejected check, or anything else that goe
 reading it — is listed under "Rejected" with its one-line reason, and the rest of the board
 is built. Archives are read in the order they entered the board's git repository (the first
 commit that added each; not yet committed: last): an archive identical to one already read is
-listed once, and one holding weights that an earlier archive already has is rejected, naming
-it — a copy never displaces its original, whatever its name, description or claims.
-Verifications are cached in ``OUT/verifications/`` under the archive's sha256 and the
-verifier's protocol (``verify.protocol_key``): a rebuild measures only new archives, a
-protocol change measures all, ``--no-cache`` forces it, and a cache file that does not parse
-is measured anew.
+listed once, and one holding weights (the same tensors) that an earlier archive already has
+is rejected, naming it — a copy never displaces its original, whatever its name, description
+or claims. Copies and every rule that needs no env are refused before any episode runs
+(``verify.precheck``). The verdict on each archive, accepted or rejected, is cached in
+``OUT/verifications/`` under the archive's sha256 and the verifier's protocol
+(``verify.protocol_key``): an archive is measured at most once per protocol, a protocol
+change measures all, ``--no-cache`` forces it, and a cache file that does not parse is
+measured anew. Not cached: a copy (the board decides it, in milliseconds), an ``agent``
+rejection (it depends on the agents installed where the board is built) and a failure of the
+host (OSError, MemoryError). The statistics (rliable's interval estimates, probabilities of
+improvement) and the figures are kept there too (:data:`STATISTICS`), under their inputs: a
+rebuild recomputes only the tables that changed and redraws a figure only when it changed.
 
 One table per evaluation env (the env id and the kwargs that define a table): an env id
 names its backend, so a table never mixes simulators. A submission appears in every table
@@ -31,10 +37,12 @@ are escaped. Outputs: ``LEADERBOARD.md``, ``index.html`` (one self-contained pag
 
 from __future__ import annotations
 
+import functools
 import html
 import math
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -42,8 +50,14 @@ import numpy as np
 
 from bipedbench.experiments import paper
 from bipedbench.experiments.robustness import suite_of
-from bipedbench.leaderboard.archive import MAX_ARCHIVE, SubmissionError, sha256
-from bipedbench.leaderboard.verify import Verified, verify
+from bipedbench.leaderboard.archive import (
+    MAX_ARCHIVE,
+    SubmissionError,
+    read_archive,
+    sha256,
+    tensor_digest,
+)
+from bipedbench.leaderboard.verify import ARCHIVE_TIME_BUDGET, Verified
 from bipedbench.training.evaluation import BOARD_EPISODES, BOARD_SEED
 
 
@@ -142,11 +156,15 @@ def arrivals(directory: Path) -> list[Arrival]:
 #: Where ``leaderboard build`` keeps its verifications, inside its output directory (the
 #: builder's, never the submitters').
 CACHE_DIR = "verifications"
+#: The board's statistics and figures, kept in the cache directory under their inputs.
+STATISTICS = "statistics.json"
 
 
 def _cache_read(cache: Path | None, digest: str, key: dict) -> dict | None:
-    """The cached verification of the archive of sha256 ``digest`` under ``key``, or None
-    (absent, another protocol, or not parseable: then it is measured anew)."""
+    """The cached verdict on the archive of sha256 ``digest`` under ``key`` — its entries
+    and each seed's tensor digest (None where a cache file predates them), or the one-line
+    reason it was rejected — or None (absent, another protocol, or not parseable: then it is
+    measured anew)."""
     import json
 
     if cache is None:
@@ -156,24 +174,38 @@ def _cache_read(cache: Path | None, digest: str, key: dict) -> dict | None:
         data = json.loads(path.read_text())
         if data["key"] != key or data["archive"] != digest:
             return None
+        if "rejected" in data:
+            return {"rejected": " ".join(str(data["rejected"]).split())}
         entries = [_entry_from_json(e) for e in data["entries"]]
-        return {"entries": entries, "weights": [str(h) for h in data["weights"]]}
-    except (OSError, ValueError, KeyError, TypeError):
+        tensors = data.get("tensors")
+        return {"entries": entries, "tensors": None if tensors is None else list(map(str, tensors))}
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
         return None
 
 
-def _cache_write(cache: Path | None, digest: str, key: dict, entries: list[Entry],
-                 weights: list[str]) -> None:  # fmt: skip
+def _cache_write(cache: Path | None, digest: str, key: dict, **verdict: object) -> None:
+    """Keeps the verdict on an archive: ``entries`` and ``tensors`` (accepted) or
+    ``rejected`` (its one-line reason)."""
     import json
 
     if cache is None:
         return
     cache.mkdir(parents=True, exist_ok=True)
-    data = {"key": key, "archive": digest, "weights": weights,
-            "entries": [_entry_to_json(e) for e in entries]}  # fmt: skip
+    if "entries" in verdict:
+        verdict["entries"] = [_entry_to_json(e) for e in verdict["entries"]]  # type: ignore[attr-defined]
+    data = {"key": key, "archive": digest, **verdict}
     tmp = cache / f"{digest}.json.partial"
     tmp.write_text(json.dumps(data, indent=1) + "\n")
     tmp.replace(cache / f"{digest}.json")
+
+
+def _remembered(exc: BaseException) -> bool:
+    """Whether a rejection is cached: every verdict on the archive is, but not a failure of
+    the builder's host (OSError, MemoryError), nor an ``agent`` rejection, which depends on
+    the agents installed where the board is built and needs no episode to check again."""
+    if isinstance(exc, OSError | MemoryError):
+        return False
+    return not (isinstance(exc, SubmissionError) and str(exc).startswith("agent:"))
 
 
 def _entry_to_json(e: Entry) -> dict:
@@ -192,6 +224,13 @@ def _entry_from_json(d: dict) -> Entry:
     return entry
 
 
+def _tensor_digests(path: Path) -> list[str]:
+    """Each seed's tensor digest, read from the archive under the verifier's bounds (for a
+    cached verification written before the digests were kept)."""
+    submission, blobs = read_archive(path)
+    return [tensor_digest(blobs[s["weights"]], s["weights"]) for s in submission["seeds"]]
+
+
 def load_entries(
     directory: Path,
     episodes: int = BOARD_EPISODES,
@@ -203,18 +242,28 @@ def load_entries(
     and one line per rejected archive; with ``robustness`` the claimed grids are re-run.
 
     Archives are taken in the order they entered the repository (:func:`arrivals`): of two
-    that hold the same weights, the one that came first stays and the later is rejected,
-    whatever the names, descriptions or claims. With ``cache`` (a directory) a verified
-    archive is kept there under its sha256 and the protocol (:func:`verify.protocol_key`)
-    and not measured again while both are unchanged."""
+    that hold the same weights (tensors), the one that came first stays and the later is
+    rejected, whatever the names, descriptions or claims — before any episode of it runs
+    (:func:`verify.precheck`: every check that needs no env, then the copy). With ``cache``
+    (a directory) the verdict on an archive, accepted or rejected, is kept there under its
+    sha256 and the protocol (:func:`verify.protocol_key`) and not measured again while both
+    are unchanged (:func:`_remembered`: which rejections are)."""
     from bipedbench.leaderboard.verify import protocol_key
 
     entries: list[Entry] = []
     rejected: list[str] = []
     archives: dict[str, str] = {}  # sha256 of an archive → its file
-    weights: dict[str, str] = {}  # sha256 of a seed's weights → its archive
+    weights: dict[str, str] = {}  # tensor digest of a seed's weights → its archive
     options = {} if time_budget is None else {"time_budget": time_budget}
     key = protocol_key(episodes, robustness)
+
+    def original(hashes: list[str]) -> None:
+        again = [weights[h] for h in hashes if h in weights]
+        if again:
+            raise SubmissionError(
+                f"seeds: holds weights of {again[0]}, which entered the board first"
+            )
+
     for arrival in arrivals(directory):
         path = arrival.path
         try:
@@ -226,27 +275,61 @@ def load_entries(
                 continue
             archives[digest] = path.name
             cached = _cache_read(cache, digest, key)
+            if cached is not None and "rejected" in cached:
+                rejected.append(f"{path.name}: {cached['rejected']}")
+                continue
             if cached is not None:
-                found, hashes = cached["entries"], cached["weights"]
+                found, hashes = cached["entries"], cached["tensors"] or _tensor_digests(path)
                 for e in found:
                     e.file, e.date = path.name, arrival.date
+                original(hashes)
             else:
-                result = verify(path, episodes, robustness=robustness, **options)
-                hashes = list(result.submission["files"].values())
-                found = _entries(path, result, robustness, arrival.date)
-            again = [weights[h] for h in hashes if h in weights]
-            if again:
-                raise SubmissionError(
-                    f"seeds: holds weights of {again[0]}, which entered the board first"
-                )
-            if cached is None:
-                _cache_write(cache, digest, key, found, hashes)
+                found, hashes = _verify(path, digest, key, cache, episodes, robustness,
+                                        arrival.date, original, options)  # fmt: skip
         except Exception as exc:  # any failure of any archive rejects that archive only
             rejected.append(f"{path.name}: {one_line(exc)}")
             continue
         weights.update({h: path.name for h in hashes})
         entries += found
     return entries, rejected
+
+
+def _verify(
+    path: Path,
+    digest: str,
+    key: dict,
+    cache: Path | None,
+    episodes: int,
+    robustness: bool,
+    date: str,
+    original: Callable[[list[str]], None],
+    options: dict,
+) -> tuple[list[Entry], list[str]]:
+    """An archive not in the cache: prechecked, refused if ``original`` finds its weights
+    on the board already (not cached: that depends on the board), then measured; the
+    verdict is cached."""
+    from bipedbench.leaderboard.verify import measure, precheck
+
+    def remember(exc: BaseException) -> None:
+        if _remembered(exc):
+            _cache_write(cache, digest, key, rejected=one_line(exc))
+
+    deadline = time.monotonic() + ARCHIVE_TIME_BUDGET
+    try:
+        checked = precheck(path, episodes)
+    except Exception as exc:
+        remember(exc)
+        raise
+    original(checked.weights)
+    try:
+        result = measure(checked, episodes, robustness=robustness, archive_deadline=deadline,
+                         **options)  # fmt: skip
+    except Exception as exc:
+        remember(exc)
+        raise
+    found = _entries(path, result, robustness, date)
+    _cache_write(cache, digest, key, tensors=checked.weights, entries=found)
+    return found, checked.weights
 
 
 def _entries(path: Path, result: Verified, robustness: bool, date: str) -> list[Entry]:
@@ -288,6 +371,92 @@ def _entries(path: Path, result: Verified, robustness: bool, date: str) -> list[
     return out
 
 
+class _Memo:
+    """The board's statistics and figures, kept in the cache directory (:data:`STATISTICS`)
+    under the sha256 of their inputs, so a build recomputes only the tables that changed.
+    A file that does not parse is ignored; what a build does not use is dropped."""
+
+    VERSION = 1  # bumped when what a statistic or figure computes changes
+
+    def __init__(self, cache: Path | None) -> None:
+        import json
+
+        self.path = None if cache is None else cache / STATISTICS
+        self.old: dict[str, object] = {}
+        self.new: dict[str, object] = {}
+        try:
+            data = json.loads(self.path.read_text())  # type: ignore[union-attr]
+            if data["version"] == self.VERSION and isinstance(data["results"], dict):
+                self.old = data["results"]
+        except (AttributeError, OSError, ValueError, KeyError, TypeError):
+            pass
+
+    @staticmethod
+    def key(inputs: object) -> str:
+        import json
+
+        return sha256(json.dumps(inputs, sort_keys=True).encode())
+
+    def get(self, inputs: object) -> object:
+        """The value kept for ``inputs`` (kept again by this build), or None."""
+        key = self.key(inputs)
+        if key in self.old:
+            self.new[key] = self.old[key]
+        return self.old.get(key)
+
+    def put(self, inputs: object, value: object) -> object:
+        self.new[self.key(inputs)] = value
+        return value
+
+    def save(self) -> None:
+        import json
+
+        if self.path is None:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = self.path.with_suffix(".partial")
+        tmp.write_text(json.dumps({"version": self.VERSION, "results": self.new}) + "\n")
+        tmp.replace(self.path)
+
+
+@functools.cache
+def _versions(*packages: str) -> list[str]:
+    from importlib.metadata import version
+
+    return [f"{p} {version(p)}" for p in packages]
+
+
+def _interval_estimates(
+    memo: _Memo, scores: dict[str, np.ndarray], reference: float
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """:func:`_rliable` of a table, from ``memo`` when its scores (in their order: the
+    bootstrap draws for each method in turn) and reference are the same."""
+    inputs = ["interval estimates", _versions("rliable", "numpy"), reference,
+              [[k, v.tolist()] for k, v in scores.items()]]  # fmt: skip
+    kept = memo.get(inputs)
+    try:
+        point = {k: np.asarray(kept[k]["point"], dtype=float) for k in scores}  # type: ignore[index]
+        ci = {k: np.asarray(kept[k]["ci"], dtype=float) for k in scores}  # type: ignore[index]
+        if all(point[k].shape == (3,) and ci[k].shape == (2, 3) for k in scores):
+            return point, ci
+    except (TypeError, KeyError, ValueError):
+        pass
+    point, ci = _rliable(scores, reference)
+    memo.put(inputs, {k: {"point": point[k].tolist(), "ci": ci[k].tolist()} for k in scores})
+    return point, ci
+
+
+def _figure(memo: _Memo, path: Path, inputs: object, draw: Callable[[Path], None]) -> None:
+    """Draws the figure at ``path`` unless it holds what this build would draw: the same
+    inputs and the bytes the build that drew it wrote."""
+    inputs = ["figure", path.name, _versions("matplotlib"), inputs]
+    kept = memo.get(inputs)
+    if kept is not None and path.is_file() and sha256(path.read_bytes()) == kept:
+        return
+    draw(path)
+    memo.put(inputs, sha256(path.read_bytes()))
+
+
 def _rliable(scores: dict[str, np.ndarray], reference: float):
     """IQM with 95 % CI, median and optimality gap per method (rliable; scores per seed)."""
     from rliable import library as rly
@@ -312,11 +481,16 @@ def _rliable(scores: dict[str, np.ndarray], reference: float):
     return point, ci
 
 
-def _probability_of_improvement(x: np.ndarray, y: np.ndarray) -> float:
+def _probability_of_improvement(memo: _Memo, x: np.ndarray, y: np.ndarray) -> float:
     """P(X > Y) over seeds (ties count half): rliable's probability of improvement."""
+    inputs = ["probability of improvement", _versions("rliable"), x.tolist(), y.tolist()]
+    kept = memo.get(inputs)
+    if isinstance(kept, float):
+        return kept
     from rliable import metrics
 
-    return float(metrics.probability_of_improvement(x.reshape(-1, 1), y.reshape(-1, 1)))
+    p = float(metrics.probability_of_improvement(x.reshape(-1, 1), y.reshape(-1, 1)))
+    return float(memo.put(inputs, p))  # type: ignore[arg-type]
 
 
 HEADER = ["method", "trained on", "seeds", "board return: IQM [95 % CI]", "mean ± SD",
@@ -347,6 +521,7 @@ def build(
         shutil.rmtree(cache)
     entries, rejected = load_entries(directory, episodes, robustness, time_budget, cache)
     out.mkdir(parents=True, exist_ok=True)
+    memo = _Memo(cache)
     tables: dict[str, list[Entry]] = {}
     for e in entries:
         tables.setdefault(e.table, []).append(e)
@@ -356,7 +531,7 @@ def build(
     figure_rows: list[tuple[str, str, float, float, float]] = []
     for table, rows in sorted(tables.items()):
         reference = max(float(np.max(e.verified)) for e in rows) or 1.0
-        point, ci = _rliable({_key(e): e.verified for e in rows}, reference)
+        point, ci = _interval_estimates(memo, {_key(e): e.verified for e in rows}, reference)
         rows.sort(key=lambda e: -point[_key(e)][0])
         td3 = next((e for e in rows if e.agent == "td3" and e.trained_on == e.env_id), None)
         body = []
@@ -365,7 +540,7 @@ def build(
             better = (
                 "—"
                 if td3 is None or td3 is e
-                else f"{_probability_of_improvement(e.verified, td3.verified):.2f}"
+                else f"{_probability_of_improvement(memo, e.verified, td3.verified):.2f}"
             )
             walks = [w for w in e.walks if not math.isnan(w)]
             wall = "—" if e.wall_time is None else f"{e.wall_time / 60:.0f} min"
@@ -389,8 +564,12 @@ def build(
         html_parts.append("<h2>Rejected</h2><ul>" + "".join(
             f"<li>{html.escape(r)}</li>" for r in rejected) + "</ul>")  # fmt: skip
     if figure_rows:
-        _interval_figure(figure_rows, out / "interval_estimates.png")
-        _profile_figure(tables, out / "performance_profiles.png")
+        _figure(memo, out / "interval_estimates.png", figure_rows,
+                lambda path: _interval_figure(figure_rows, path))  # fmt: skip
+        profiles = [[t, [[e.label, e.verified.tolist()] for e in rows]]
+                    for t, rows in sorted(tables.items())]  # fmt: skip
+        _figure(memo, out / "performance_profiles.png", profiles,
+                lambda path: _profile_figure(tables, path))  # fmt: skip
         md += ["![IQM with 95 % CIs](interval_estimates.png)", ""]
         md += ["![Performance profiles](performance_profiles.png)", ""]
         html_parts.append('<img src="interval_estimates.png" alt="IQM with 95 % CIs">')
@@ -401,6 +580,7 @@ def build(
         f"<style>{_CSS}</style></head><body>{''.join(html_parts)}</body></html>\n"
     )
     (out / "index.html").write_text(page)
+    memo.save()
     return out / "LEADERBOARD.md"
 
 

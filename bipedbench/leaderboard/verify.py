@@ -17,6 +17,12 @@ the submitter, decides how the policy is measured:
   its state counted against :data:`MAX_AGENT_NUMEL`, its window against :data:`MAX_WINDOW`,
   and its actor's names, shapes and dtypes compared with the safetensors header; only then
   is it built for real, and the tensors loaded and checked finite.
+- **Nothing is measured before every check that needs no episode.** :func:`precheck` reads
+  the archive, checks the env, the agent's caps and the per-archive bounds, and hashes each
+  seed's tensors (:func:`~bipedbench.leaderboard.archive.tensor_digest`: two seeds may not
+  hold the same, however the files are written), without an env; :func:`measure` then makes
+  the table envs and checks every seed's tensors on each before its first episode. A board
+  build compares the digests with the board's between the two, so a copy runs no episode.
 - **What the board shows as measured is measured here**: each seed's mean return over
   ``episodes`` (default ``BOARD_EPISODES``, 100) deterministic episodes of Σ r^d, its walking
   fraction (the robot's verdict, :mod:`bipedbench.analysis.walking`) and mean episode length,
@@ -48,6 +54,7 @@ from bipedbench.leaderboard.archive import (  # noqa: F401  (SubmissionError: th
     SubmissionError,
     fail,
     read_archive,
+    tensor_digest,
     tensor_header,
 )
 from bipedbench.training.evaluation import BOARD_EPISODES, EvalResult, board_seeds
@@ -150,23 +157,28 @@ def check_archive_bounds(n_seeds: int, n_tables: int, episodes: int) -> None:
                    f"{MAX_EPISODES_PER_ARCHIVE} episodes")  # fmt: skip
 
 
-def verify(
-    path: Path,
-    episodes: int = BOARD_EPISODES,
-    device: str = "cpu",
-    robustness: bool = False,
-    time_budget: float = TIME_BUDGET,
-    archive_budget: float = ARCHIVE_TIME_BUDGET,
-) -> Verified:
-    """Every check of the module docstring; raises :class:`SubmissionError` at the first
-    that fails. ``time_budget`` bounds one seed's measurement on one table env,
-    ``archive_budget`` all of the archive's (seconds)."""
-    import gymnasium as gym
-    import torch
+@dataclass
+class Checked:
+    """An archive that passed every check that needs no env (:func:`precheck`): its JSON,
+    the weight files' bytes, the table kwargs, the agent and config, the table envs, and
+    each seed's :func:`~bipedbench.leaderboard.archive.tensor_digest` (seed order)."""
 
+    path: Path
+    submission: dict[str, Any]
+    blobs: dict[str, bytes]
+    kwargs: dict[str, Any]
+    agent_cls: type
+    config: Any
+    tables: list[tuple[str, str]]
+    weights: list[str]
+
+
+def precheck(path: Path, episodes: int = BOARD_EPISODES) -> Checked:
+    """The checks of the module docstring that need no env: the archive's reading, schema
+    and file rules, the env id and kwargs, the agent's config caps, the per-archive bounds,
+    and every seed's weights distinct by their tensors (not only by their bytes)."""
     from bipedbench.envs import env_id
 
-    started = time.monotonic()
     submission, blobs = read_archive(path)
     env = submission["env"]
     try:
@@ -182,46 +194,97 @@ def verify(
     seeds = submission["seeds"]
     tables = table_envs(env["robot"], env["backend"], env["version"])
     check_archive_bounds(len(seeds), len(tables), episodes)
-    archive_deadline = started + archive_budget
-    scores: dict[str, dict[int, EvalResult]] = {}
-    for table_id, _version in tables:
-        try:
-            made = gym.make(table_id, **kwargs)
-        except (ValueError, TypeError) as exc:
-            if table_id == env["id"]:
-                raise fail("env", f"cannot make {table_id} with {kwargs}: {exc}") from None
-            continue  # a sibling version that does not take this table's kwargs
-        try:
-            obs_dim, act_dim = made.observation_space.shape[0], made.action_space.shape[0]
+    weights: list[str] = []
+    for seed in seeds:
+        digest = tensor_digest(blobs[seed["weights"]], seed["weights"])
+        if digest in weights:
+            twin = seeds[weights.index(digest)]["weights"]
+            raise fail("seeds", f"{seed['weights']} holds the same tensors as {twin}: one "
+                       "policy cannot pose as several seeds")  # fmt: skip
+        weights.append(digest)
+    return Checked(Path(path), submission, blobs, kwargs, agent_cls, config, tables, weights)
+
+
+def verify(
+    path: Path,
+    episodes: int = BOARD_EPISODES,
+    device: str = "cpu",
+    robustness: bool = False,
+    time_budget: float = TIME_BUDGET,
+    archive_budget: float = ARCHIVE_TIME_BUDGET,
+) -> Verified:
+    """Every check of the module docstring; raises :class:`SubmissionError` at the first
+    that fails. ``time_budget`` bounds one seed's measurement on one table env,
+    ``archive_budget`` all of the archive's (seconds)."""
+    started = time.monotonic()
+    checked = precheck(path, episodes)
+    return measure(checked, episodes, device, robustness, time_budget, started + archive_budget)
+
+
+def measure(
+    checked: Checked,
+    episodes: int = BOARD_EPISODES,
+    device: str = "cpu",
+    robustness: bool = False,
+    time_budget: float = TIME_BUDGET,
+    archive_deadline: float | None = None,
+) -> Verified:
+    """The checks of a :func:`precheck`-ed archive that need its table envs: every seed's
+    tensors against the declared actor on every table env, all before the first episode;
+    then each seed measured on each table and its claims checked. ``archive_deadline``
+    (``time.monotonic()``; default: :data:`ARCHIVE_TIME_BUDGET` from now) bounds them all."""
+    import gymnasium as gym
+    import torch
+
+    if archive_deadline is None:
+        archive_deadline = time.monotonic() + ARCHIVE_TIME_BUDGET
+    submission, blobs, kwargs = checked.submission, checked.blobs, checked.kwargs
+    env, seeds = submission["env"], submission["seeds"]
+    made: dict[str, Any] = {}
+    dims: dict[str, tuple[int, int]] = {}  # table → (observation, action) sizes
+    tensors: dict[str, dict[int, dict[str, Any]]] = {}
+    try:
+        for table_id, _version in checked.tables:
+            try:
+                made[table_id] = gym.make(table_id, **kwargs)
+            except (ValueError, TypeError) as exc:
+                if table_id == env["id"]:
+                    raise fail("env", f"cannot make {table_id} with {kwargs}: {exc}") from None
+                continue  # a sibling version that does not take this table's kwargs
+            space = made[table_id]
+            dims[table_id] = (space.observation_space.shape[0], space.action_space.shape[0])
+            tensors[table_id] = {
+                s["seed"]: _checked_tensors(checked.agent_cls, checked.config, *dims[table_id],
+                                            blobs[s["weights"]], s["weights"])
+                for s in seeds
+            }  # fmt: skip
+        scores: dict[str, dict[int, EvalResult]] = {}
+        for table_id, table_env in made.items():
             scores[table_id] = {}
             for seed in seeds:
-                agent = _policy(agent_cls, config, obs_dim, act_dim, blobs[seed["weights"]],
-                                seed["weights"], torch.device(device))  # fmt: skip
+                agent = _policy(checked, dims[table_id], tensors[table_id][seed["seed"]],
+                                torch.device(device))  # fmt: skip
                 scores[table_id][seed["seed"]] = _measure(
                     agent,
-                    made,
+                    table_env,
                     episodes,
                     time_budget,
                     f"seed {seed['seed']} on {table_id}",
                     archive_deadline,
                 )
-        finally:
-            made.close()
+    finally:
+        for table_env in made.values():
+            table_env.close()
     trained = scores[env["id"]]
     for seed in seeds:
         _check_claim(seed, trained[seed["seed"]])
     claims = {s["seed"]: s["robustness"] for s in seeds if _valid_claim(s.get("robustness"))}
     result = Verified(submission, env["id"], kwargs, scores, claims)
     if robustness:
-        made = gym.make(env["id"], **kwargs)
-        try:
-            obs_dim, act_dim = made.observation_space.shape[0], made.action_space.shape[0]
-        finally:
-            made.close()
         for seed in seeds:
             if seed.get("robustness"):
-                agent = _policy(agent_cls, config, obs_dim, act_dim, blobs[seed["weights"]],
-                                seed["weights"], torch.device(device))  # fmt: skip
+                agent = _policy(checked, dims[env["id"]], tensors[env["id"]][seed["seed"]],
+                                torch.device(device))  # fmt: skip
                 result.robustness[seed["seed"]] = _rerun_robustness(agent, env, kwargs, seed)
     return result
 
@@ -259,11 +322,11 @@ def _numel(state: Any) -> int:
     return 0
 
 
-def _policy(
-    agent_cls: type, config: Any, obs_dim: int, act_dim: int, blob: bytes, name: str, device: Any
-) -> Any:
-    """The agent with the archive's actor loaded, after the checks of the module docstring
-    (the declared network is sized on the ``meta`` device first)."""
+def _checked_tensors(
+    agent_cls: type, config: Any, obs_dim: int, act_dim: int, blob: bytes, name: str
+) -> dict[str, Any]:
+    """The archive's actor tensors of one seed, after the checks of the module docstring
+    (the declared network is sized on the ``meta`` device first); nothing is built."""
     import torch
     from safetensors import SafetensorError
     from safetensors.torch import load as load_safetensors
@@ -297,7 +360,13 @@ def _policy(
     for key, t in tensors.items():
         if not torch.isfinite(t).all():
             raise fail("tensors", f"{name}: {key} holds NaN or inf")
-    agent = agent_cls(obs_dim, act_dim, config, device)
+    return tensors
+
+
+def _policy(checked: Checked, dims: tuple[int, int], tensors: dict[str, Any], device: Any) -> Any:
+    """The agent for an env of ``dims`` (observation, action) with the checked actor
+    ``tensors`` loaded."""
+    agent = checked.agent_cls(*dims, checked.config, device)
     agent.actor.load_state_dict(tensors)
     return agent
 

@@ -1,6 +1,7 @@
-"""The board for its users and its maintainer (issue 34): every run a user can make goes
+"""The board for its users and its maintainer (issues 34, 41): every run a user can make goes
 through ``submit`` and ``verify`` with the CLI's defaults; a copy never displaces the
-original; one archive has bounds; a rebuild measures only what changed."""
+original; one archive has bounds; a rebuild measures only what changed, and a copy or a
+rebuild of an unchanged board runs no env step."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ from typer.testing import CliRunner
 from bipedbench.cli import app
 from bipedbench.leaderboard import build as build_module
 from bipedbench.leaderboard import verify as verify_module
-from bipedbench.leaderboard.archive import SubmissionError
+from bipedbench.leaderboard.archive import SubmissionError, sha256
 from bipedbench.leaderboard.build import load_entries
 from bipedbench.leaderboard.verify import MAX_SEEDS, verify
 from tests.leaderboard.conftest import rewrite
@@ -202,8 +203,9 @@ def test_a_rebuild_measures_only_what_changed(archive, tmp_path, monkeypatch):
     (subs / "a.zip").write_bytes(archive.read_bytes())
     cache = site / build_module.CACHE_DIR
     calls = []
-    real = build_module.verify
-    monkeypatch.setattr(build_module, "verify", lambda *a, **k: calls.append(a) or real(*a, **k))
+    real = verify_module.measure
+    monkeypatch.setattr(verify_module, "measure", lambda c, *a, **k: calls.append([c.path]) or
+                        real(c, *a, **k))  # fmt: skip
 
     def entries() -> list:
         return load_entries(subs, episodes=1, cache=cache)[0]
@@ -264,3 +266,124 @@ def _perturbed(files: dict[str, bytes]) -> dict[str, bytes]:
         tensors[first].view(-1)[0] += 1e-6
         out[name] = save_st(tensors)
     return out
+
+
+# --- issue 41: a build costs what changed ---------------------------------------------------
+
+
+def _env_steps(monkeypatch) -> list[int]:
+    """A counter of every step of every bipedbench env (the real simulators underneath)."""
+    from bipedbench.envs.biped_env import BipedEnv
+
+    count, real = [0], BipedEnv.step
+
+    def step(self, action):
+        count[0] += 1
+        return real(self, action)
+
+    monkeypatch.setattr(BipedEnv, "step", step)
+    return count
+
+
+def _measured(monkeypatch) -> list[str]:
+    """The archives the verifier measures (``verify.measure``), in order."""
+    names, real = [], verify_module.measure
+
+    def measure(checked, *args, **kwargs):
+        names.append(checked.path.name)
+        return real(checked, *args, **kwargs)
+
+    monkeypatch.setattr(verify_module, "measure", measure)
+    return names
+
+
+def _resaved(files: dict[str, bytes]) -> dict[str, bytes]:
+    """Every seed's tensors saved again with metadata: other bytes, the same tensors."""
+    return {name: save_st(load_st(data), {"mine": "yes"}) for name, data in files.items()}
+
+
+def _inflated(j: dict) -> None:
+    """Seed 0 claims 500 more than its policy reaches (its curve agrees with the claim)."""
+    seed = j["seeds"][0]
+    for point in seed["evaluations"]:
+        if point[0] == seed["best_step"]:
+            point[1] += 500.0
+    seed["best_return"] += 500.0
+    seed["final_return"] = seed["evaluations"][-1][1]
+
+
+def test_a_board_with_copies_builds_twice_and_the_second_build_steps_no_env(
+    archive, tmp_path, monkeypatch
+):
+    """An honest archive, then a copy of its weights under another name and description, a
+    copy of its tensors saved again (other bytes) and an archive rejected once measured: the
+    copies are never measured, and a second build runs no env step, no statistic and no
+    figure, and writes the same board."""
+    steps, measured = _env_steps(monkeypatch), _measured(monkeypatch)
+    board = tmp_path / "board"
+    subs, site = board / "submissions", board / "site"
+    subs.mkdir(parents=True)
+    _git(board, "init", "-q")
+    (subs / "original.zip").write_bytes(archive.read_bytes())
+    _git(board, "add", ".")
+    _git(board, "commit", "-q", "-m", "the original")
+    rewrite(archive, subs / "a-copy.zip", edit_json=lambda j: j["method"].update(
+        description="my own method"))  # fmt: skip
+    rewrite(archive, subs / "b-resaved.zip", edit_files=lambda f: f.update(_resaved(f)),
+            fix_hashes=True)  # fmt: skip
+    rewrite(archive, subs / "c-inflated.zip", edit_json=_inflated,
+            edit_files=lambda f: f.update(_perturbed(f)), fix_hashes=True)  # fmt: skip
+    _git(board, "add", ".")
+    _git(board, "commit", "-q", "-m", "three more")
+
+    text = build_module.build(subs, site, episodes=EPISODES).read_text()
+    assert measured == ["original.zip", "c-inflated.zip"] and steps[0] > 0
+    for copy in ("a-copy.zip", "b-resaved.zip"):
+        assert f"- {copy}: seeds: holds weights of original.zip, which entered the board" in text
+    assert "- c-inflated.zip: re-evaluation: seed 0 claims" in text
+
+    calls = {"rliable": 0, "figures": 0}
+
+    def counting(name: str, real):
+        def wrapper(*args, **kwargs):
+            calls[name] += 1
+            return real(*args, **kwargs)
+
+        return wrapper
+
+    monkeypatch.setattr(build_module, "_rliable", counting("rliable", build_module._rliable))
+    for figure in ("_interval_figure", "_profile_figure"):
+        monkeypatch.setattr(
+            build_module, figure, counting("figures", getattr(build_module, figure))
+        )
+    steps[0], measured[:] = 0, []
+    again = build_module.build(subs, site, episodes=EPISODES).read_text()
+    assert (steps[0], measured, calls) == (0, [], {"rliable": 0, "figures": 0})
+    assert again == text
+    # a cached rejection that does not parse is measured anew, and the rest is not
+    inflated = sha256((subs / "c-inflated.zip").read_bytes())
+    (site / build_module.CACHE_DIR / f"{inflated}.json").write_text('{"key": ')
+    assert build_module.build(subs, site, episodes=EPISODES).read_text() == text
+    assert measured == ["c-inflated.zip"] and steps[0] > 0 and calls["rliable"] == 0
+
+
+def test_a_copy_is_rejected_without_an_env_step_on_its_first_build(archive, tmp_path, monkeypatch):
+    """A board of the original and its copy, built cold, takes the env steps of the original
+    alone: the copy is refused before any episode of it runs."""
+    steps, measured = _env_steps(monkeypatch), _measured(monkeypatch)
+    alone, both = tmp_path / "alone", tmp_path / "both"
+    alone.mkdir()
+    (alone / "original.zip").write_bytes(archive.read_bytes())
+    load_entries(alone, episodes=EPISODES, cache=tmp_path / "cache-alone")
+    original = steps[0]
+    both.mkdir()
+    (both / "original.zip").write_bytes(archive.read_bytes())
+    time.sleep(0.01)  # later: not committed, so after the original by modification time
+    rewrite(archive, both / "a-copy.zip", edit_json=lambda j: j["method"].update(
+        description="mine"))  # fmt: skip
+    steps[0], measured[:] = 0, []
+    entries, rejected = load_entries(both, episodes=EPISODES, cache=tmp_path / "cache-both")
+    assert measured == ["original.zip"] and steps[0] == original > 0
+    assert {e.file for e in entries} == {"original.zip"}
+    assert rejected == ["a-copy.zip: seeds: holds weights of original.zip, which entered the "
+                        "board first"]  # fmt: skip

@@ -83,6 +83,15 @@ def _first_key(tensors) -> str:
     return sorted(tensors)[0]
 
 
+def _nudged(files):
+    """Every seed's weights nudged by 1e-6: another archive's weights (a copy of the honest
+    one's would be refused as a copy before it is measured), the same policy."""
+    for name, data in files.items():
+        tensors = load_st(data)
+        tensors[_first_key(tensors)].view(-1)[0] += 1e-6
+        files[name] = save_st(tensors)
+
+
 def _robust(sub):
     sub["seeds"][1]["robustness"]["score"] = 1.5
 
@@ -235,7 +244,9 @@ def board(archive, tmp_path_factory):
 
     subs = tmp_path_factory.mktemp("subs")
     (subs / "td3.zip").write_bytes(archive.read_bytes())
-    rewrite(archive, subs / "inflated.zip", edit_json=_inflate)  # rejected: listed as such
+    # rejected once measured: listed as such
+    rewrite(archive, subs / "inflated.zip", edit_json=_inflate, edit_files=_nudged,
+            fix_hashes=True)  # fmt: skip
     out = tmp_path_factory.mktemp("site")
     build(subs, out, episodes=2)
     return out
@@ -258,7 +269,8 @@ def test_build_with_robustness_re_runs_the_claims(archive, tmp_path):
 
     (tmp_path / "subs").mkdir()
     (tmp_path / "subs" / "td3.zip").write_bytes(archive.read_bytes())
-    rewrite(archive, tmp_path / "subs" / "shifted.zip", edit_json=_shift_robustness)
+    rewrite(archive, tmp_path / "subs" / "shifted.zip", edit_json=_shift_robustness,
+            edit_files=_nudged, fix_hashes=True)  # fmt: skip
     text = build(tmp_path / "subs", tmp_path / "site", episodes=2, robustness=True).read_text()
     assert f"| {claimed_robustness(archive):.3f} (1/2 seeds, custom, re-run) |" in text
     assert "shifted.zip: robustness: seed 1 claims a robustness score of" in text

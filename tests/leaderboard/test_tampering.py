@@ -46,6 +46,11 @@ def _clone(files):
     files["seed1.safetensors"] = files["seed0.safetensors"]
 
 
+def _clone_resaved(files):
+    """seed0's tensors saved again with metadata: other bytes, the same tensors."""
+    files["seed1.safetensors"] = save_st(load_st(files["seed0.safetensors"]), {"copy": "1"})
+
+
 def _raw_json(src: Path, dst: Path, text_edit) -> Path:
     """A copy whose submission.json text is edited as text (what json.dumps cannot write)."""
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
@@ -170,6 +175,10 @@ CASES = {
     "cloned seed weights": (
         lambda s, d: rewrite(s, d, edit_files=_clone, fix_hashes=True),
         "seeds: seed1.safetensors holds the same weights as seed0.safetensors",
+    ),
+    "cloned seed tensors, saved again": (
+        lambda s, d: rewrite(s, d, edit_files=_clone_resaved, fix_hashes=True),
+        "seeds: seed1.safetensors holds the same tensors as seed0.safetensors",
     ),
     "duplicate seed numbers": (
         lambda s, d: rewrite(s, d, edit_json=lambda j: _seed(j, 1).update(seed=0)),
