@@ -1,5 +1,8 @@
 """The Typer application, its console, and what every command group shares: the error exit,
-the registries' names as choices, and which options were typed."""
+the registries' names as choices, and which options were typed.
+
+Starting the command line (``bipedbench --help``) imports no simulator, no torch and no
+matplotlib: each command imports what it needs when it runs (``tests/cli`` checks it)."""
 
 from __future__ import annotations
 
@@ -8,7 +11,6 @@ from typing import Literal
 import typer
 from rich.console import Console
 
-from bipedbench.agents import BUILTIN_AGENTS
 from bipedbench.backends import BACKENDS
 from bipedbench.robots.registry import ROBOTS
 from bipedbench.training.config import ConfigError
@@ -26,7 +28,12 @@ console = Console()
 # parser naming the flag; agents stay strings, since plugins load with the registry.
 BackendName = Literal[tuple(BACKENDS.names())]  # type: ignore[valid-type]
 RobotName = Literal[tuple(ROBOTS.names())]  # type: ignore[valid-type]
-AGENT_HELP = f"A registered agent: {', '.join(BUILTIN_AGENTS)} or a plugin (`bipedbench agents`)."
+#: ``bipedbench.agents.BUILTIN_AGENTS``' names, spelled here since that registry imports
+#: torch (a test checks they agree).
+BUILTIN_AGENT_NAMES = ("td3", "atd3", "atd3_rnn")
+AGENT_HELP = (
+    f"A registered agent: {', '.join(BUILTIN_AGENT_NAMES)} or a plugin (`bipedbench agents`)."
+)
 
 
 def fail(message: str, code: int = 1) -> typer.Exit:

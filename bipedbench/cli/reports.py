@@ -9,14 +9,16 @@ from __future__ import annotations
 import dataclasses
 import shlex
 from pathlib import Path
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
 from bipedbench.cli.app import BackendName, RobotName, app, fail
 from bipedbench.cli.train import run_flag_overrides
-from bipedbench.experiments.reproduce import Execution
 from bipedbench.training.config import parse_seeds
+
+if TYPE_CHECKING:
+    from bipedbench.experiments.reproduce import Execution
 
 
 @app.command()
@@ -81,6 +83,8 @@ _RayGpus = Annotated[float, typer.Option(help="--executor ray: GPUs per task.")]
 def _execution(options: dict[str, Any]) -> Execution:
     """The run set's :class:`Execution` from a command's options (``locals()``), which carry
     its field names: the one place that maps the six executor options."""
+    from bipedbench.experiments.reproduce import Execution
+
     return Execution(**{field.name: options[field.name] for field in dataclasses.fields(Execution)})
 
 

@@ -16,7 +16,6 @@ import typer
 from rich.table import Table
 from typer.core import TyperCommand
 
-from bipedbench.agents import BUILTIN_AGENTS, AgentRegistryError, agent_registry, get_agent
 from bipedbench.cli.app import AGENT_HELP, BackendName, RobotName, app, console, fail, flag, given
 from bipedbench.rewards.spec import REWARD_SPEC_HELP
 from bipedbench.training.config import (
@@ -56,6 +55,8 @@ def _agent_fields(cls: type) -> list[tuple[str, str, Any, str]]:
 
 
 def _agent_flags_epilog() -> str:
+    from bipedbench.agents import BUILTIN_AGENTS, AgentRegistryError, agent_registry
+
     lines = ["Agent hyper-parameters (flags from the agent's config, `bipedbench agents NAME`):"]
     try:
         classes = {name: agent_registry().get(name) for name in agent_registry().names()}
@@ -84,6 +85,8 @@ class _RunCommand(TyperCommand):
 def parse_agent_flags(args: list[str], agent: str) -> dict[str, str]:
     """``--name VALUE`` / ``--name=VALUE`` pairs from the leftover arguments, checked against
     agent ``agent``'s config fields (values are converted later, by field type)."""
+    from bipedbench.agents import get_agent
+
     cls = get_agent(agent)
     fields = {f.name for f in dataclasses.fields(cls.config_class)}
     known = ", ".join(flag(f) for f in sorted(fields))
@@ -114,6 +117,8 @@ def agents(
     name: Annotated[str | None, typer.Argument(help="Show this agent's hyper-parameters.")] = None,
 ) -> None:
     """List the registered agents (built-in and from the `bipedbench.agents` entry points)."""
+    from bipedbench.agents import agent_registry, get_agent
+
     try:
         registry = agent_registry()
         if name is not None:
@@ -328,6 +333,8 @@ _CONFIG_SETTINGS = ("config_file", "out", "threads", "seeds", "progress")
 
 def _config_from_flags(ctx: typer.Context) -> RunConfig:
     """The run config the flags of ``bipedbench run`` describe."""
+    from bipedbench.agents import get_agent
+
     p = ctx.params
     if p["env"] is not None and any(given(ctx, n) for n in ("backend", "robot", "env_version")):
         raise ConfigError("--env replaces --backend/--robot/--env-version: give one or the other")

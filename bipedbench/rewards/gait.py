@@ -64,7 +64,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from bipedbench.rewards.shaping import ShapedStep
 
@@ -162,6 +161,8 @@ def left_strikes_of_gaits(
 
 def _curve_similarity(right: np.ndarray, left: np.ndarray, points: int) -> float:
     """Σ over joints of the cosine similarity of two (n, 3) curves resampled over phase [0, 1]."""
+    from scipy.interpolate import make_interp_spline  # imported when a gait is scored
+
     grid = np.linspace(0.0, 1.0, points)
     r = make_interp_spline(np.linspace(0.0, 1.0, len(right)), right, k=1)(grid)
     lf = make_interp_spline(np.linspace(0.0, 1.0, len(left)), left, k=1)(grid)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import gymnasium as gym
 import numpy as np
 
-from bipedbench.agents.common import Agent
 from bipedbench.analysis.walking import (
     VERDICT_VERSION,
     WalkVerdict,
@@ -17,6 +17,9 @@ from bipedbench.analysis.walking import (
     walk_verdict,
 )
 from bipedbench.training.environment import ActionScaler, ObsWindow, episode_seed
+
+if TYPE_CHECKING:  # the agents import torch; the board's constants here do not need it
+    from bipedbench.agents.common import Agent
 
 EVAL_STREAM = 1
 #: The board's protocol (the leaderboard's and ``bipedbench report --board-episodes``'s):
