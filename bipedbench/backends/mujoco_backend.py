@@ -13,9 +13,11 @@ Simulator settings (not robot figures): implicit-in-velocity integration
 ``"roboschool"`` and ``"roboschool-mjcf"`` settings presets are the same model: what they
 change on PyBullet (link damping, contact ERP, internal substeps, stale reads, the robot
 built by PyBullet's MJCF importer) has no MuJoCo counterpart, so a Roboschool-parity env on
-MuJoCo differs from Roboschool by the simulator alone. ``"webots"`` (Atlas v1) is the
-``"bipedbench"`` model too (its servos need nothing more here; on PyBullet it raises the
-solver's iterations).
+MuJoCo differs from Roboschool by the simulator alone. ``"webots"`` (Atlas v1) and
+``"webots-soft"`` (Atlas v2) are the ``"bipedbench"`` model too (the servos need nothing more
+here). A description's soft contact (``RobotDescription.contact``) becomes ``solref`` /
+``solimp`` on the floor and the robot (:func:`soft_contact_attributes`). The control laws,
+one per actuator kind, are in :mod:`~bipedbench.backends.mujoco_actuators`.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ if not os.environ.get("DISPLAY") and "MUJOCO_GL" not in os.environ:
 import mujoco
 from dm_control import mjcf
 
+from bipedbench.backends.mujoco_actuators import law_of, laws_for
 from bipedbench.geometry import quat_to_rpy
 from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
 from bipedbench.robots.description import (
@@ -43,25 +46,17 @@ from bipedbench.robots.description import (
     Capsule,
     Cylinder,
     Geom,
-    PDActuator,
     RobotDescription,
-    ServoActuator,
     Sphere,
-    TorqueActuator,
 )
 
 FLOOR = "floor"
 #: Settings presets this backend accepts (both build the same model, see above).
 SETTINGS = ("bipedbench", "roboschool", "roboschool-mjcf", "webots", "webots-soft")
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
-#: Rotational inertia of a servo's rotor, kg m²: the friction row's reaction (≤ the torque
-#: limit) changes its velocity by less than 1e-6 rad/s per physics step.
-ROTOR_INERTIA = 1e6
 #: ODE's contact points under a robot standing on two flat feet: a box on a plane, 4 a foot
 #: (:func:`soft_contact_attributes`).
 SOFT_CONTACT_POINTS = 8
-#: Actuator name suffix per actuator kind (``{joint}_{suffix}``).
-_ACTUATOR_SUFFIX = {"torque": "motor", "pd": "pd"}
 
 
 def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
@@ -144,32 +139,7 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
         for name1, name2 in sorted(excluded):
             root.contact.add("exclude", body1=elements[name1], body2=elements[name2])
     for act in robot.actuators:
-        if isinstance(act, TorqueActuator):
-            root.actuator.add(
-                "motor",
-                name=f"{act.joint}_motor",
-                joint=act.joint,
-                gear=[act.max_torque],
-                ctrlrange=[-1.0, 1.0],
-                ctrllimited=True,
-            )
-        elif isinstance(act, PDActuator):
-            lo, hi = robot.joint(act.joint).range
-            root.actuator.add(
-                "position",
-                name=f"{act.joint}_pd",
-                joint=act.joint,
-                kp=act.kp,
-                kv=act.kd,
-                ctrlrange=[lo, hi],
-                ctrllimited=True,
-                forcerange=[-act.effort, act.effort],
-                forcelimited=True,
-            )
-        elif isinstance(act, ServoActuator):
-            _add_servo(root, robot, act)
-        else:  # pragma: no cover - the description's types are closed
-            raise TypeError(f"unsupported actuator {act!r}")
+        law_of(act).add_to_model(root, robot, act)
     return root
 
 
@@ -191,34 +161,6 @@ def soft_contact_attributes(robot: RobotDescription) -> dict:
         "solref": [-c.stiffness * per_kg, -c.damping * per_kg],
         "solimp": [0.99, 0.99, 0.001, 0.5, 2.0],
     }
-
-
-def _add_servo(root: mjcf.RootElement, robot: RobotDescription, act: ServoActuator) -> None:
-    """A Webots motor on ``act.joint``: a velocity constraint with a force bound.
-
-    Webots' ODE holds a position motor's commanded velocity as a constraint row of its
-    solver, bounded by the motor's torque. MuJoCo's constraint with a force bound is friction
-    loss, which holds a *relative* velocity at 0: here a fixed tendon couples the joint
-    (coefficient 1) to a rotor, a hinge of its own on the world (coefficient −1) whose
-    velocity the backend sets to the commanded one at every physics step, with friction
-    loss = the torque limit. The solver then holds joint velocity = command, jointly with
-    the contacts, with at most the limit, and the rotor's inertia (:data:`ROTOR_INERTIA`,
-    no geometry, nothing else attached) makes its reaction vanish. Softness: the friction
-    row's time constant is two physics steps (MuJoCo's least), so a velocity error decays
-    within ≈ 2 ms.
-    """
-    rotor = root.worldbody.add("body", name=f"{act.joint}_rotor", pos=[0.0, 0.0, -10.0])
-    rotor.add("joint", name=f"{act.joint}_rotor", type="hinge", axis=[0.0, 1.0, 0.0])
-    rotor.add("inertial", pos=[0.0, 0.0, 0.0], mass=1e-3, diaginertia=[ROTOR_INERTIA] * 3)
-    tendon = root.tendon.add(
-        "fixed",
-        name=f"{act.joint}_servo",
-        frictionloss=act.max_torque,
-        solreffriction=[2 * robot.physics_dt, 1.0],
-        solimpfriction=[0.99, 0.999, 0.001],
-    )
-    tendon.add("joint", joint=act.joint, coef=1.0)
-    tendon.add("joint", joint=f"{act.joint}_rotor", coef=-1.0)
 
 
 def _geom_attributes(geom: Geom) -> dict:
@@ -256,25 +198,9 @@ class MujocoBackend:
         joints = [m.name2id(j, "joint") for j in robot.sagittal_joints]
         self._qpos_idx = np.array([self._model.jnt_qposadr[j] for j in joints])
         self._qvel_idx = np.array([self._model.jnt_dofadr[j] for j in joints])
-        self._is_pd = isinstance(robot.actuators[0], PDActuator)
-        self._servo = isinstance(robot.actuators[0], ServoActuator)
-        self._actuators = np.array(
-            []
-            if self._servo
-            else [
-                m.name2id(f"{a.joint}_{_ACTUATOR_SUFFIX[a.kind]}", "actuator")
-                for a in robot.actuators
-            ],
-            dtype=int,
-        )
-        if self._is_pd or self._servo:
-            self._target_mid, self._target_half = robot.joint_range_scale()
-        self._servo_torque = np.zeros(6)
-        if self._servo:
-            self._servo_gain = np.array([a.gain for a in robot.actuators])
-            self._servo_vmax = np.array([a.max_velocity for a in robot.actuators])
-            rotors = [m.name2id(f"{a.joint}_rotor", "joint") for a in robot.actuators]
-            self._rotor_dofs = np.array([self._model.jnt_dofadr[j] for j in rotors])
+        # One control law per actuator kind (mujoco_actuators.LAWS)
+        self._laws = laws_for(self.physics, robot)
+        self._per_physics_step = any(law.per_physics_step for _, law in self._laws)
         # geom id → 0 (right foot), 1 (left foot), -1 (elsewhere); floor id.
         self._floor = m.name2id(FLOOR, "geom")
         feet = [m.name2id(f, "body") for f in robot.feet]
@@ -298,7 +224,8 @@ class MujocoBackend:
 
     def reset(self, joint_pos: np.ndarray) -> BipedState:
         self._push = None
-        self._servo_torque = np.zeros(6)
+        for _, law in self._laws:
+            law.restore(np.zeros(len(law.actuators)))
         mujoco.mj_resetData(self._model, self._data)
         self._diverged = False
         self._data.qpos[self._qpos_idx] = joint_pos
@@ -306,12 +233,10 @@ class MujocoBackend:
         return self.state()
 
     def step(self, action: np.ndarray) -> BipedState:
-        if self._servo:
-            return self._step_servo(self._target_mid + action * self._target_half)
-        if self._is_pd:
-            self._data.ctrl[self._actuators] = self._target_mid + action * self._target_half
-        else:
-            self._data.ctrl[self._actuators] = action
+        for rows, law in self._laws:
+            law.start(action if rows is None else action[rows])
+        if self._per_physics_step:
+            return self._step_each_physics_step()
         time_before = self._data.time
         push = self._push
         if push is not None:
@@ -334,30 +259,25 @@ class MujocoBackend:
             self._diverged = True
         return self.state()
 
-    def _step_servo(self, target: np.ndarray) -> BipedState:
-        """A control step of servos: at each physics step, the rotors turn at the velocity
-        commanded from the current q, and the solver holds the joints to them
-        (:func:`_add_servo`)."""
+    def _step_each_physics_step(self) -> BipedState:
+        """A control step of laws commanded from the state at every physics step (the
+        servos: the rotors turn at the velocity commanded from the current q, and the solver
+        holds the joints to them; ``mujoco_actuators.ServoLaw``)."""
         m, d = self._model, self._data
         time_before = d.time
         push = self._push
         self._push = None
         for k in range(self.robot.substeps):
-            d.qvel[self._rotor_dofs] = np.clip(
-                self._servo_gain * (target - d.qpos[self._qpos_idx]),
-                -self._servo_vmax,
-                self._servo_vmax,
-            )
+            for _, law in self._laws:
+                law.before_physics_step()
             if k == 0 and push is not None:
                 d.xfrc_applied[self._torso, :3] = push / self.robot.physics_dt
             mujoco.mj_step1(m, d)  # the velocity-dependent terms of the new rotor speeds
             mujoco.mj_step2(m, d)
             if k == 0 and push is not None:
                 d.xfrc_applied[self._torso, :3] = 0.0
-        # The servos' torques over the last physics step: each tendon's friction force acts
-        # on its joint with coefficient 1 and on its rotor, which nothing else touches, with
-        # −1, so it is minus the rotor's constraint force.
-        self._servo_torque = -d.qfrc_constraint[self._rotor_dofs]
+        for _, law in self._laws:
+            law.after_control_step()  # what the solver applied over the last physics step
         mujoco.mj_step1(m, d)
         if d.time < time_before + self.robot.control_dt - 0.5 * self.robot.physics_dt:
             self._diverged = True
@@ -378,14 +298,27 @@ class MujocoBackend:
             joint_pos=d.qpos[self._qpos_idx],
             joint_vel=d.qvel[self._qvel_idx],
             # the actuators' generalised force at each joint (gear included), N m; a
-            # servo's is its constraint row's force (_step_servo)
-            joint_torque=(
-                self._servo_torque.copy() if self._servo else d.qfrc_actuator[self._qvel_idx]
-            ),
+            # servo's is its constraint row's force
+            joint_torque=self._joint_torque(),
             site_pos=d.site_xpos[self._site_ids],
             diverged=self._diverged,
             **self._contacts(),
         )
+
+    def _joint_torque(self) -> np.ndarray:
+        if len(self._laws) == 1:
+            return self._laws[0][1].torque()
+        torque = np.zeros(len(self.robot.actuators))
+        for rows, law in self._laws:
+            torque[rows] = law.torque()
+        return torque
+
+    def _saved(self) -> np.ndarray:
+        """The laws' own state (per joint), kept in snapshots after the simulator's."""
+        saved = np.zeros(len(self.robot.actuators))
+        for rows, law in self._laws:
+            saved[slice(None) if rows is None else rows] = law.saved()
+        return saved
 
     def _contacts(self) -> dict[str, np.ndarray]:
         floor = np.zeros(2, dtype=bool)
@@ -464,11 +397,11 @@ class MujocoBackend:
     # --- snapshots ---------------------------------------------------------------
 
     def snapshot(self) -> Snapshot:
-        # the simulator's state, then the servos' last torques (reported by state())
+        # the simulator's state, then the laws' own (the servos' last torques)
         n = self._state_buffer_size
         buf = np.empty(n + 6)
         mujoco.mj_getState(self._model, self._data, buf[:n], _STATE_SPEC)
-        buf[n:] = self._servo_torque
+        buf[n:] = self._saved()
         return Snapshot(backend=self.name, data=buf)
 
     def restore(self, snapshot: Snapshot) -> None:
@@ -476,7 +409,8 @@ class MujocoBackend:
             raise ValueError(f"cannot restore a {snapshot.backend} snapshot into {self.name}")
         n = self._state_buffer_size
         mujoco.mj_setState(self._model, self._data, snapshot.data[:n], _STATE_SPEC)
-        self._servo_torque = np.array(snapshot.data[n:], dtype=float)
+        for rows, law in self._laws:
+            law.restore(snapshot.data[n:] if rows is None else snapshot.data[n:][rows])
         self._diverged = False
         # Recompute the derived fields exactly as the last step left them.
         mujoco.mj_step1(self._model, self._data)

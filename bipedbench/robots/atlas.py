@@ -83,7 +83,7 @@ and ``worlds/atlas_change_foot.wbt``). Each difference from v0, as decided:
   servos cannot hold a standing pose: it creeps and falls at step 906); MuJoCo, the
   same kind of constraint: friction loss (MuJoCo's force-bounded velocity constraint,
   solved with the contacts) on a tendon that couples the joint to a rotor turning at
-  the commanded velocity (``backends/mujoco_backend.py``, ``_add_servo``). A velocity
+  the commanded velocity (``bipedbench/backends/mujoco_actuators.py``, ``ServoLaw``). A velocity
   actuator with ``forcerange`` was measured and rejected: MuJoCo clamps its explicit
   force kv · (command − q̇) and drops its implicit term when clamped, so a stiff kv
   chatters between ± the limit (a lifted foot's 0.1 rad ankle step overshot 4-fold)

@@ -116,7 +116,9 @@ def test_paper_reward_training_on_atlas_uses_real_contacts_and_ends_on_double_su
         train=TrainConfig(
             steps=250, start_steps=0, expl_noise=0.0, eval_every=250, eval_episodes=1, seed=0
         ),
-        env=EnvConfig("mujoco", "atlas", None),
+        # v1: its observation normalises the angles over the ranges the action maps onto,
+        # so feeding them back holds the pose (v2 normalises them as the authors did)
+        env=EnvConfig("mujoco", "atlas", None, "v1"),
         reward="paper",
     )
     trainer = Trainer(config, threads=1)
