@@ -279,9 +279,12 @@ def load_entries(
                 rejected.append(f"{path.name}: {cached['rejected']}")
                 continue
             if cached is not None:
-                found, hashes = cached["entries"], cached["tensors"] or _tensor_digests(path)
+                found, hashes = cached["entries"], cached["tensors"]
                 for e in found:
                     e.file, e.date = path.name, arrival.date
+                if hashes is None:  # a cache file from before the digests were kept
+                    hashes = _tensor_digests(path)
+                    _cache_write(cache, digest, key, tensors=hashes, entries=found)
                 original(hashes)
             else:
                 found, hashes = _verify(path, digest, key, cache, episodes, robustness,

@@ -387,3 +387,15 @@ def test_a_copy_is_rejected_without_an_env_step_on_its_first_build(archive, tmp_
     assert {e.file for e in entries} == {"original.zip"}
     assert rejected == ["a-copy.zip: seeds: holds weights of original.zip, which entered the "
                         "board first"]  # fmt: skip
+    # a cached verification from before the tensor digests were kept still finds copies
+    record = tmp_path / "cache-both" / f"{sha256(archive.read_bytes())}.json"
+    old = json.loads(record.read_text())
+    record.write_text(json.dumps({k: v for k, v in old.items() if k != "tensors"}))
+    time.sleep(0.01)
+    rewrite(archive, both / "b-resaved.zip", edit_files=lambda f: f.update(_resaved(f)),
+            fix_hashes=True)  # fmt: skip
+    steps[0], measured[:] = 0, []
+    _, rejected = load_entries(both, episodes=EPISODES, cache=tmp_path / "cache-both")
+    assert (steps[0], measured) == (0, [])
+    assert [r.split(":")[0] for r in rejected] == ["a-copy.zip", "b-resaved.zip"]
+    assert json.loads(record.read_text())["tensors"] == old["tensors"]
