@@ -43,7 +43,6 @@ robot link, with its restitution (the floor's 1 leaves it: Bullet multiplies the
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import tempfile
 import weakref
@@ -55,90 +54,13 @@ import numpy as np
 import pybullet
 
 from bipedbench.backends.pybullet_actuators import laws_for
-from bipedbench.backends.pybullet_model import (
-    body_world_frames,
-    build_mjcf_importer_layout,
-    build_urdf,
-)
+from bipedbench.backends.pybullet_model import load_model
+from bipedbench.backends.pybullet_settings import SETTINGS
 from bipedbench.geometry import quat_multiply, quat_to_matrix, quat_to_rpy
 from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
 from bipedbench.robots.description import (
     RobotDescription,
-    capsule_inertial,
-    fuse_locked_bodies,
 )
-
-SOLVER_ITERATIONS = 5
-
-
-@dataclass(frozen=True)
-class PyBulletSettings:
-    """How PyBullet is stepped and read (see the module docstring).
-
-    Attributes:
-        link_damping: PyBullet's linear and angular link damping (its default is 0.04).
-        contact_erp: the default contact ERP, or ``None`` for PyBullet's own.
-        internal_substeps: one ``stepSimulation`` call takes the robot's ``substeps``
-            internal steps with torques set once (pybullet_envs); else one call per step.
-        stale_reads: read poses and contacts as ``stepSimulation`` left them, without a
-            forward-kinematics or collision pass of the current state.
-        split_friction: floor and robot each get √friction (else floor 1, robot friction).
-        importer_layout: build the multibody with PyBullet's MJCF importer from a model in
-            global coordinates (:func:`build_mjcf_importer_layout`), as pybullet_envs builds
-            Roboschool's walker, else from a URDF with one link per body and its frame at
-            its joint (:func:`build_urdf`).
-        importer_density: the density the importer computes masses from (importer layout).
-        solver_iterations: the constraint solver's iterations per physics step.
-        implicit_cylinders: cylinders are Bullet's exact shape
-            (``URDF_USE_IMPLICIT_CYLINDER``), not PyBullet's default convex hull of a
-            tessellated cylinder, which its 1 mm collision margin makes 1 mm fatter (measured:
-            Atlas-v2's heel and toe rods reached 1 mm below its sole).
-        cold_contacts: every physics step starts from fresh contact manifolds (the robot is
-            lifted clear of the floor through a collision pass, then put back). PyBullet keeps
-            its manifolds through ``restoreState``, and with soft contacts (a contact
-            stiffness and damping) what they carry changes the next steps: on Atlas-v2 the
-            third step after a reset differed by 8e-5 m with the last episode, and the steps
-            after a snapshot's restore by 8e-4 m; its own ``warmStartingFactor`` = 0 did not
-            remove it. Costs ≈ 14 % of a servo step.
-    """
-
-    link_damping: float | None = 0.0
-    contact_erp: float | None = None
-    internal_substeps: bool = False
-    stale_reads: bool = False
-    split_friction: bool = False
-    importer_layout: bool = False
-    importer_density: float = 1000.0
-    solver_iterations: int = SOLVER_ITERATIONS
-    implicit_cylinders: bool = False
-    cold_contacts: bool = False
-
-
-_ROBOSCHOOL = PyBulletSettings(
-    link_damping=None,
-    contact_erp=0.9,
-    internal_substeps=True,
-    stale_reads=True,
-    split_friction=True,
-)
-#: The settings presets (``RobotModel.sim_settings`` names one).
-SETTINGS: dict[str, PyBulletSettings] = {
-    "bipedbench": PyBulletSettings(),
-    "roboschool": _ROBOSCHOOL,
-    # Walker2d v2: as "roboschool", and the robot built by PyBullet's MJCF importer, as
-    # pybullet_envs builds it (bit-identical simulations).
-    "roboschool-mjcf": dataclasses.replace(_ROBOSCHOOL, importer_layout=True),
-    # Atlas v1 (servos): each servo is a velocity constraint of the solver, and with 5
-    # iterations the held standing pose creeps (the ankles drift under half their torque
-    # limit) and falls at step 906; with 20 it stands the whole episode
-    # (benchmarks/results/atlas.md, "Atlas v1").
-    "webots": PyBulletSettings(solver_iterations=20),
-    # Atlas v2 (servos, soft contacts): as "webots", with fresh contact manifolds every
-    # physics step, so that resets and restores are history-free
-    "webots-soft": PyBulletSettings(
-        solver_iterations=20, implicit_cylinders=True, cold_contacts=True
-    ),
-}
 
 
 @dataclass(frozen=True)
@@ -187,101 +109,12 @@ class PyBulletBackend:
         # Release the physics server when the backend is garbage collected without close():
         # each connection holds tens of MB.
         self._release = weakref.finalize(self, _disconnect, p.id)
-        p.setGravity(*robot.gravity_vector())
-        if config.internal_substeps:
-            step_params = {"fixedTimeStep": robot.control_dt, "numSubSteps": robot.substeps}
-        else:
-            step_params = {"fixedTimeStep": robot.physics_dt, "numSubSteps": 0}
-        p.setPhysicsEngineParameter(
-            **step_params,
-            numSolverIterations=config.solver_iterations,
-            deterministicOverlappingPairs=1,
-        )
-        if config.contact_erp is not None:
-            p.setDefaultContactERP(config.contact_erp)
-        if config.split_friction:
-            floor_friction = robot_friction = float(np.sqrt(robot.friction))
-        else:
-            floor_friction, robot_friction = 1.0, robot.friction
-        plane = p.createCollisionShape(pybullet.GEOM_PLANE)
-        self._floor = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=plane)
-        soft = robot.contact
-        # Bullet multiplies the two restitutions: the floor's 1 leaves the robot's
-        floor_restitution = 0.0 if soft is None else 1.0
-        p.changeDynamics(
-            self._floor, -1, lateralFriction=floor_friction, restitution=floor_restitution
-        )
-        if soft is not None:
-            p.setPhysicsEngineParameter(restitutionVelocityThreshold=soft.bounce_velocity)
-
-        flags = pybullet.URDF_USE_INERTIA_FROM_FILE
-        if config.implicit_cylinders:
-            flags |= pybullet.URDF_USE_IMPLICIT_CYLINDER
-        if robot.self_collision:
-            flags |= (
-                pybullet.URDF_USE_SELF_COLLISION
-                | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
-            )
-        self._fused = fuse_locked_bodies(robot)
+        model = load_model(p, robot, config)
+        self._floor, self._body, self._fused = model.floor, model.body, model.fused
+        self._frame_offset, self._link_index = model.frame_offset, model.link_index
+        self._movable, self._joint_index = model.movable, model.joint_index
+        joint_index = model.joint_index
         sim_robot = self._fused.robot
-        # Each body's frame in its PyBullet link's frame (the importer layout puts every
-        # link frame at the world origin at reset).
-        self._frame_offset = {b.name: np.zeros(3) for b in sim_robot.bodies}
-        with tempfile.TemporaryDirectory() as tmp:
-            if config.importer_layout:
-                if len(sim_robot.bodies) != len(robot.bodies) or robot.self_collision:
-                    raise ValueError(
-                        "the importer layout needs a model without locked bodies or self collision"
-                    )
-                path = Path(tmp) / f"{robot.name}.xml"
-                path.write_text(build_mjcf_importer_layout(sim_robot, config.importer_density))
-                # pybullet_envs' flags (self collision stays off without URDF_USE_SELF_COLLISION)
-                (self._body,) = p.loadMJCF(
-                    str(path), flags=pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
-                )
-                frames = body_world_frames(sim_robot)
-                self._frame_offset = {name: frame[0] for name, frame in frames.items()}
-            else:
-                path = Path(tmp) / f"{robot.name}.urdf"
-                path.write_text(build_urdf(sim_robot))
-                self._body = p.loadURDF(str(path), useFixedBase=True, flags=flags)
-
-        joint_index: dict[str, int] = {}
-        self._link_index: dict[str, int] = {}
-        self._movable = []
-        for i in range(p.getNumJoints(self._body)):
-            info = p.getJointInfo(self._body, i)
-            joint_index[info[1].decode()] = i
-            self._link_index[info[12].decode()] = i
-            if info[2] != pybullet.JOINT_FIXED:
-                self._movable.append(i)
-        # Disable PyBullet's default velocity motors, so joints move freely under torque.
-        p.setJointMotorControlArray(
-            self._body, self._movable, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(self._movable)
-        )
-        damping = (
-            {}
-            if config.link_damping is None
-            else {"linearDamping": config.link_damping, "angularDamping": config.link_damping}
-        )
-        for link in self._link_index.values():
-            # The importer layout has its friction from the MJCF (a float32, as the importer
-            # reads it); its massless hinge links keep PyBullet's defaults, as there.
-            friction = {} if config.importer_layout else {"lateralFriction": robot_friction}
-            # A soft contact: Bullet's per-point spring and damper, as ODE's
-            contact = (
-                {"restitution": 0.0}
-                if soft is None
-                else {
-                    "restitution": soft.restitution,
-                    "contactStiffness": soft.stiffness,
-                    "contactDamping": soft.damping,
-                }
-            )
-            p.changeDynamics(self._body, link, **contact, **friction, **damping)
-        self._joint_index = joint_index
-        if config.importer_layout:
-            self._importer_fixups(sim_robot, config.importer_density)
         self._joints = [joint_index[j] for j in robot.sagittal_joints]
         self._torso = self._link_index[sim_robot.root.name]
         self._feet = [self._link_index[f] for f in sim_robot.feet]
@@ -314,27 +147,6 @@ class PyBulletBackend:
         self._steps = 0
         self._push: np.ndarray | None = None
         self._initial_state = p.saveState()
-
-    def _importer_fixups(self, robot: RobotDescription, density: float) -> None:
-        """What the importer does not take from the MJCF: joint damping (v1 has none), and
-        masses other than the solid capsule's at ``density`` (a mass perturbation: the
-        importer's mass and inertia are scaled by the description's factor)."""
-        p = self._p
-        for body in robot.bodies:
-            if body.joint is not None and body.joint.damping:
-                joint = self._joint_index[body.joint.name]
-                p.changeDynamics(self._body, joint, jointDamping=body.joint.damping)
-            (g,) = body.geoms
-            scale = body.inertial.mass / capsule_inertial(g.radius, g.start, g.end, density).mass
-            if scale != 1.0:
-                link = self._link_index[body.name]
-                mass, _, inertia = p.getDynamicsInfo(self._body, link)[:3]
-                p.changeDynamics(
-                    self._body,
-                    link,
-                    mass=mass * scale,
-                    localInertiaDiagonal=[v * scale for v in inertia],
-                )
 
     # --- stepping ----------------------------------------------------------------
 

@@ -1,25 +1,37 @@
 """The PyBullet models of a robot description: a URDF with one link per body (the frames at the
 joints), or the layout PyBullet's MJCF importer builds (global coordinates, Roboschool's
-walker). Model writing only; :mod:`bipedbench.backends.pybullet_backend` runs them.
+walker), and :func:`load_model`, which builds the world from one in a client (floor, robot,
+dynamics). Model building only; :mod:`bipedbench.backends.pybullet_backend` runs it.
 """
 
 from __future__ import annotations
 
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
+import pybullet
 
 from bipedbench.geometry import quat_multiply, quat_to_matrix, quat_to_rpy
 from bipedbench.robots.description import (
     Box,
     Capsule,
     Cylinder,
+    FusedRobot,
     Geom,
     RobotDescription,
     Sphere,
+    capsule_inertial,
+    fuse_locked_bodies,
     quat_from_z_to,
     torque_limit,
 )
+
+if TYPE_CHECKING:
+    from bipedbench.backends.pybullet_settings import PyBulletSettings
 
 WORLD = "world"
 
@@ -238,3 +250,151 @@ def _geom_xml(geom: Geom) -> tuple[np.ndarray, tuple[float, ...], str]:
         shape = f'<cylinder radius="{geom.radius!r}" length="{geom.length!r}"/>'
         return np.asarray(geom.pos), geom.quat, shape
     raise TypeError(f"unsupported geom {geom!r}")
+
+
+@dataclass
+class LoadedModel:
+    """What :func:`load_model` built: PyBullet's ids and the name → index maps.
+
+    Attributes:
+        floor: the floor's body id.
+        body: the robot's body id.
+        fused: the description with its locked bodies fused (PyBullet's links).
+        frame_offset: body name → its frame in its PyBullet link's frame.
+        joint_index, link_index: joint / link name → PyBullet joint index.
+        movable: the indices of the non-fixed joints.
+    """
+
+    floor: int
+    body: int
+    fused: FusedRobot
+    frame_offset: dict[str, np.ndarray]
+    joint_index: dict[str, int]
+    link_index: dict[str, int]
+    movable: list[int]
+
+
+def load_model(p: Any, robot: RobotDescription, config: PyBulletSettings) -> LoadedModel:
+    """Builds the world of ``robot`` in client ``p``: gravity and the solver's settings, the
+    floor, the robot from its URDF (or the importer layout), friction, contact and damping;
+    PyBullet's default velocity motors switched off."""
+    p.setGravity(*robot.gravity_vector())
+    if config.internal_substeps:
+        step_params = {"fixedTimeStep": robot.control_dt, "numSubSteps": robot.substeps}
+    else:
+        step_params = {"fixedTimeStep": robot.physics_dt, "numSubSteps": 0}
+    p.setPhysicsEngineParameter(
+        **step_params,
+        numSolverIterations=config.solver_iterations,
+        deterministicOverlappingPairs=1,
+    )
+    if config.contact_erp is not None:
+        p.setDefaultContactERP(config.contact_erp)
+    if config.split_friction:
+        floor_friction = robot_friction = float(np.sqrt(robot.friction))
+    else:
+        floor_friction, robot_friction = 1.0, robot.friction
+    plane = p.createCollisionShape(pybullet.GEOM_PLANE)
+    floor = p.createMultiBody(baseMass=0, baseCollisionShapeIndex=plane)
+    soft = robot.contact
+    # Bullet multiplies the two restitutions: the floor's 1 leaves the robot's
+    floor_restitution = 0.0 if soft is None else 1.0
+    p.changeDynamics(floor, -1, lateralFriction=floor_friction, restitution=floor_restitution)
+    if soft is not None:
+        p.setPhysicsEngineParameter(restitutionVelocityThreshold=soft.bounce_velocity)
+
+    flags = pybullet.URDF_USE_INERTIA_FROM_FILE
+    if config.implicit_cylinders:
+        flags |= pybullet.URDF_USE_IMPLICIT_CYLINDER
+    if robot.self_collision:
+        flags |= (
+            pybullet.URDF_USE_SELF_COLLISION | pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
+        )
+    fused = fuse_locked_bodies(robot)
+    sim_robot = fused.robot
+    # Each body's frame in its PyBullet link's frame (the importer layout puts every
+    # link frame at the world origin at reset).
+    frame_offset = {b.name: np.zeros(3) for b in sim_robot.bodies}
+    with tempfile.TemporaryDirectory() as tmp:
+        if config.importer_layout:
+            if len(sim_robot.bodies) != len(robot.bodies) or robot.self_collision:
+                raise ValueError(
+                    "the importer layout needs a model without locked bodies or self collision"
+                )
+            path = Path(tmp) / f"{robot.name}.xml"
+            path.write_text(build_mjcf_importer_layout(sim_robot, config.importer_density))
+            # pybullet_envs' flags (self collision stays off without URDF_USE_SELF_COLLISION)
+            (body,) = p.loadMJCF(
+                str(path), flags=pybullet.URDF_USE_SELF_COLLISION_EXCLUDE_ALL_PARENTS
+            )
+            frames = body_world_frames(sim_robot)
+            frame_offset = {name: frame[0] for name, frame in frames.items()}
+        else:
+            path = Path(tmp) / f"{robot.name}.urdf"
+            path.write_text(build_urdf(sim_robot))
+            body = p.loadURDF(str(path), useFixedBase=True, flags=flags)
+
+    joint_index: dict[str, int] = {}
+    link_index: dict[str, int] = {}
+    movable = []
+    for i in range(p.getNumJoints(body)):
+        info = p.getJointInfo(body, i)
+        joint_index[info[1].decode()] = i
+        link_index[info[12].decode()] = i
+        if info[2] != pybullet.JOINT_FIXED:
+            movable.append(i)
+    # Disable PyBullet's default velocity motors, so joints move freely under torque.
+    p.setJointMotorControlArray(
+        body, movable, pybullet.VELOCITY_CONTROL, forces=[0.0] * len(movable)
+    )
+    damping = (
+        {}
+        if config.link_damping is None
+        else {"linearDamping": config.link_damping, "angularDamping": config.link_damping}
+    )
+    for link in link_index.values():
+        # The importer layout has its friction from the MJCF (a float32, as the importer
+        # reads it); its massless hinge links keep PyBullet's defaults, as there.
+        friction = {} if config.importer_layout else {"lateralFriction": robot_friction}
+        # A soft contact: Bullet's per-point spring and damper, as ODE's
+        contact = (
+            {"restitution": 0.0}
+            if soft is None
+            else {
+                "restitution": soft.restitution,
+                "contactStiffness": soft.stiffness,
+                "contactDamping": soft.damping,
+            }
+        )
+        p.changeDynamics(body, link, **contact, **friction, **damping)
+    if config.importer_layout:
+        _importer_fixups(p, body, sim_robot, config.importer_density, joint_index, link_index)
+    return LoadedModel(floor, body, fused, frame_offset, joint_index, link_index, movable)
+
+
+def _importer_fixups(
+    p: Any,
+    body_id: int,
+    robot: RobotDescription,
+    density: float,
+    joint_index: dict[str, int],
+    link_index: dict[str, int],
+) -> None:
+    """What the importer does not take from the MJCF: joint damping (v1 has none), and
+    masses other than the solid capsule's at ``density`` (a mass perturbation: the
+    importer's mass and inertia are scaled by the description's factor)."""
+    for body in robot.bodies:
+        if body.joint is not None and body.joint.damping:
+            joint = joint_index[body.joint.name]
+            p.changeDynamics(body_id, joint, jointDamping=body.joint.damping)
+        (g,) = body.geoms
+        scale = body.inertial.mass / capsule_inertial(g.radius, g.start, g.end, density).mass
+        if scale != 1.0:
+            link = link_index[body.name]
+            mass, _, inertia = p.getDynamicsInfo(body_id, link)[:3]
+            p.changeDynamics(
+                body_id,
+                link,
+                mass=mass * scale,
+                localInertiaDiagonal=[v * scale for v in inertia],
+            )
