@@ -4,6 +4,7 @@ corrections paid when known, r^s termination, and use from gym.make and other li
 from __future__ import annotations
 
 import math
+import warnings
 
 import gymnasium as gym
 import numpy as np
@@ -95,7 +96,13 @@ def test_gym_make_takes_the_reward_and_keeps_r_d_in_info():
         assert info["reward_alive"] == info_plain["reward_alive"], "info stays r^d"
         if term:
             break
-    check_env(gym.make("bipedbench/Walker2d-pybullet-v1", reward="paper"), skip_render_check=True)
+    # the wrapped env is the one under test: Gymnasium's advice to check the raw env instead
+    # does not apply
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", ".*is different from the unwrapped")
+        check_env(
+            gym.make("bipedbench/Walker2d-pybullet-v1", reward="paper"), skip_render_check=True
+        )
     with pytest.raises(ValueError, match="unknown reward term"):
         gym.make("bipedbench/Walker2d-mujoco-v1", reward="rd+fast")
 
