@@ -36,7 +36,7 @@ from bipedbench.agents.td3 import td3_target
 
 @dataclass
 class ATD3Config:
-    """ATD3 hyper-parameters; the defaults are the paper's (the paper's)."""
+    """ATD3 hyper-parameters; the defaults are the paper's."""
 
     actor_lr: float = 1e-3
     """Adam learning rate of the actor."""

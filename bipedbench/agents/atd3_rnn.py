@@ -37,7 +37,7 @@ from bipedbench.agents.common import (
 
 @dataclass
 class ATD3RNNConfig:
-    """ATD3_RNN hyper-parameters; the defaults are the paper's (the paper's)."""
+    """ATD3_RNN hyper-parameters; the defaults are the paper's."""
 
     window: int = 2
     """Length T of the observation window (the paper found T = 2 most reliable)."""

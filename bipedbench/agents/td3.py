@@ -35,7 +35,7 @@ from bipedbench.agents.common import (
 
 @dataclass
 class TD3Config:
-    """TD3 hyper-parameters; the defaults are the paper's (the paper's)."""
+    """TD3 hyper-parameters; the defaults are the paper's."""
 
     actor_lr: float = 1e-3
     """Adam learning rate of the actor."""
