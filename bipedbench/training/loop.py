@@ -1,4 +1,4 @@
-"""The training loop: the paper's protocol (the paper's), logging, evaluation, checkpoints, resume.
+"""The training loop: the paper's protocol, logging, evaluation, checkpoints, resume.
 
 Per episode: reset (seeded from (seed, episode)), act (uniform random for the first
 ``start_steps`` steps, then π(s) + N(0, σ) clipped to [-1, 1]), feed every step through the
