@@ -11,12 +11,13 @@ import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from bipedbench.envs.biped_env import BipedEnv
 from bipedbench.rollouts.rerun_log import check_writable, write_rrd
 from bipedbench.rollouts.rollout import Episode, Policy, make_env, make_policy, run_rollout
 from bipedbench.training.config import EnvConfig
 from bipedbench.training.environment import make_env as make_config_env
 from bipedbench.training.evaluation import load_run_policy
-from bipedbench.training.runs import retarget_env, run_env
+from bipedbench.training.runs import retarget_env, trained_env
 
 
 class RolloutInputError(ValueError):
@@ -54,17 +55,26 @@ def record_rollouts(
     from bipedbench.backends import BACKENDS
     from bipedbench.robots.registry import ROBOTS
 
-    trained = None if source is None else run_env(Path(source))
+    trained = None
+    if source is not None:
+        try:
+            trained = trained_env(Path(source))  # the run's own env, a --env id included
+        except ValueError:
+            trained = None  # not a run: the policy loader says why below
     notes: list[str] = []
     if trained is not None:
-        trained, notes = retarget_env(trained, backend, robot)
-    backend = backend or (trained.backend if trained else "mujoco")
-    robot = robot or (trained.robot if trained else "walker2d")
-    for kind, name, registry in (("backend", backend, BACKENDS), ("robot", robot, ROBOTS)):
-        if name not in registry:
-            raise RolloutInputError(
-                f"unknown {kind} {name!r}; known: {', '.join(registry.names())}"
-            )
+        try:
+            trained, notes = retarget_env(trained, backend, robot)
+        except ValueError as exc:
+            raise RolloutInputError(str(exc)) from None
+    if trained is None or not trained.env:
+        backend = backend or (trained.backend if trained else "mujoco")
+        robot = robot or (trained.robot if trained else "walker2d")
+        for kind, name, registry in (("backend", backend, BACKENDS), ("robot", robot, ROBOTS)):
+            if name not in registry:
+                raise RolloutInputError(
+                    f"unknown {kind} {name!r}; known: {', '.join(registry.names())}"
+                )
     if source is not None and policy is not None:
         raise RolloutInputError("give either RUN_DIR_OR_CHECKPOINT or --policy, not both")
     policy_name = source or policy or "random"
@@ -82,6 +92,13 @@ def record_rollouts(
         env = make_env(robot, backend) if trained is None else make_config_env(trained)
     except (OSError, ValueError) as exc:
         raise RolloutInputError(str(exc)) from None
+    if not isinstance(env.unwrapped, BipedEnv):
+        env.close()
+        raise RolloutInputError(
+            f"the run trained on --env {trained.env}, which is not a bipedbench robot env: "
+            "rollout records bipedbench robots; give --robot (and --backend) to roll the "
+            "policy out on one"
+        )
     try:
         if act is None:
             act = load_run_policy(policy_name, env)

@@ -53,18 +53,22 @@ def analyze_run(
     :class:`~bipedbench.analysis.gait_similarity.GaitSimilarity` and the curves' PNG."""
     from bipedbench.analysis.authors_similarity import AUTHORS, similarity
     from bipedbench.analysis.gait_similarity import gait_similarity, load_human_gait
+    from bipedbench.envs.biped_env import BipedEnv
     from bipedbench.experiments.report import plot_gait_curves
     from bipedbench.rollouts.rollout import run_rollout
     from bipedbench.training.environment import make_env
     from bipedbench.training.evaluation import load_run_policy
-    from bipedbench.training.runs import run_env
+    from bipedbench.training.runs import trained_env
 
     run_dir = Path(run_dir)
-    trained = run_env(run_dir)
-    if trained is None:
-        raise ConfigError(f"{run_dir} is not a run on a bipedbench robot env (no gait to cut)")
+    trained = trained_env(run_dir)  # the run's own env, a --env id included
     human = load_human_gait(reference, speed)
     env = make_env(trained)
+    if not isinstance(env.unwrapped, BipedEnv):
+        env.close()
+        raise ConfigError(
+            f"{run_dir} trained on --env {trained.env}, not a bipedbench robot env: no gait to cut"
+        )
     try:
         act = load_run_policy(run_dir, env, policy)
         eps = run_rollout(env, act, episodes=episodes, seed=seed, policy_name=str(run_dir))

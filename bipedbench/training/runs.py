@@ -92,18 +92,23 @@ def locate_run(path: Path) -> tuple[Path, str | Path]:
     raise RunDirError(f"{path} is a file but not a run's best_policy.pt or checkpoints/step_<N>.pt")
 
 
-def run_env(run_dir: Path) -> EnvConfig | None:
-    """The robot env a run trained on (version and env kwargs included); ``None`` for a
-    ``--env`` run or a directory that is not a readable run. ``run_dir`` may also be a
-    policy file inside one (:func:`locate_run`)."""
-    try:
-        run_dir, _ = locate_run(Path(run_dir))
-    except RunDirError:
-        return None
+def trained_env(run_dir: Path) -> EnvConfig:
+    """The env a run trained on, as its config gives it: robot × backend with its version and
+    env kwargs, or its ``--env`` id. The one place every command that loads a run (eval,
+    rollout, analyze, robustness, submit) resolves it. ``run_dir`` may also be a policy file
+    inside one (:func:`locate_run`); a directory that is not a readable run raises
+    :class:`RunDirError` (a ``ValueError``)."""
+    run_dir, _ = locate_run(Path(run_dir))
     if not (Path(run_dir) / "config.json").is_file():
-        return None
+        raise RunDirError(f"{run_dir} is not a run directory (no config.json)")
+    return read_run_config(Path(run_dir)).env
+
+
+def run_env(run_dir: Path) -> EnvConfig | None:
+    """:func:`trained_env` for a run on a bipedbench robot; ``None`` for a ``--env`` run or a
+    directory that is not a readable run."""
     try:
-        env = read_run_config(Path(run_dir)).env
+        env = trained_env(run_dir)
     except ValueError:
         return None
     return None if env.env else env

@@ -151,4 +151,4 @@ def test_cli_analyze_writes_the_report(tmp_path):
     args += ["--eval-episodes", "1", "--no-progress", "--threads", "1", "--out", str(pendulum)]
     assert runner.invoke(app, args).exit_code == 0
     result = runner.invoke(app, ["analyze", str(pendulum)])
-    assert result.exit_code == 1 and "not a run on a bipedbench robot env" in result.output
+    assert result.exit_code == 1 and "not a bipedbench robot env" in result.output

@@ -8,6 +8,7 @@ import json
 from typer.testing import CliRunner
 
 from bipedbench.cli import app
+from tests.conftest import SMALL
 from tests.rollouts.test_rerun_log import read_rrd
 
 
@@ -43,3 +44,30 @@ def test_train_eval_and_rollout_on_the_other_backend(tmp_path):
     (recording,) = read_rrd(rrd)
     steps = recording["world/robot/torso"]["step"]
     assert steps[0] == 0 and len(steps) >= 2
+
+
+def test_rollout_of_an_env_id_run_rolls_out_on_that_env(tmp_path):
+    """A run trained with ``--env ID`` is rolled out on that env by default (not on the
+    fallback Walker2d), and a ``--env`` run on a non-robot env is refused, saying why."""
+    runner = CliRunner()
+    run_dir = tmp_path / "atlas"
+    result = runner.invoke(app, ["run", "--env", "bipedbench/Atlas-mujoco-v1", *SMALL,
+                                 "--steps", "200", "--start-steps", "100", "--eval-every", "200",
+                                 "--no-progress", "--out", str(run_dir)])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    rrd = tmp_path / "atlas.rrd"
+    result = runner.invoke(app, ["rollout", str(run_dir), "--rrd", str(rrd), "--max-steps", "20"])
+    assert result.exit_code == 0, result.output
+    (recording,) = read_rrd(rrd)
+    assert "world/robot/pelvis" in recording  # Atlas' root, not the Walker2d's torso
+    assert "world/robot/torso" not in recording
+    assert recording["world/robot/pelvis"]["step"][0] == 0
+
+    pendulum = tmp_path / "pendulum"
+    result = runner.invoke(app, ["run", "--env", "Pendulum-v1", *SMALL, "--steps", "200",
+                                 "--start-steps", "100", "--eval-every", "200", "--no-progress",
+                                 "--out", str(pendulum)])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    result = runner.invoke(app, ["rollout", str(pendulum), "--rrd", str(tmp_path / "p.rrd")])
+    assert result.exit_code == 2
+    assert "not a bipedbench robot env" in result.output
