@@ -106,8 +106,9 @@ def leaderboard_build(
     cache: Annotated[
         bool,
         typer.Option(
-            help="Keep verifications in OUT/verifications and re-measure only new archives "
-            "(or all, after a protocol change); --no-cache measures every archive anew."
+            help="Keep each archive's verdict (accepted or rejected) and the statistics in "
+            "OUT/verifications and measure only new archives (or all, after a protocol change); "
+            "--no-cache measures every archive anew."
         ),
     ] = True,
 ) -> None:
