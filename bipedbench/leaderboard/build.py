@@ -14,9 +14,10 @@ or claims. Copies and every rule that needs no env are refused before any episod
 change measures all, ``--no-cache`` forces it, and a cache file that does not parse is
 measured anew. Not cached: a copy (the board decides it, in milliseconds), an ``agent``
 rejection (it depends on the agents installed where the board is built) and a failure of the
-host (OSError, MemoryError). The statistics (rliable's interval estimates, probabilities of
-improvement) and the figures are kept there too (:data:`STATISTICS`), under their inputs: a
-rebuild recomputes only the tables that changed and redraws a figure only when it changed.
+host (OSError, MemoryError, ImportError). The statistics (rliable's interval estimates,
+probabilities of improvement) and the figures are kept there too (:data:`STATISTICS`), under
+their inputs: a rebuild recomputes only the tables that changed and redraws a figure only when
+it changed.
 
 One table per evaluation env (the env id and the kwargs that define a table): an env id
 names its backend, so a table never mixes simulators. A submission appears in every table
@@ -183,27 +184,38 @@ def _cache_read(cache: Path | None, digest: str, key: dict) -> dict | None:
         return None
 
 
-def _cache_write(cache: Path | None, digest: str, key: dict, **verdict: object) -> None:
-    """Keeps the verdict on an archive: ``entries`` and ``tensors`` (accepted) or
-    ``rejected`` (its one-line reason)."""
+def _cache_write(
+    cache: Path | None,
+    digest: str,
+    key: dict,
+    entries: list[Entry] | None = None,
+    tensors: list[str] | None = None,
+    rejected: str | None = None,
+) -> None:
+    """Keeps the verdict on an archive: its ``entries`` and ``tensors`` (accepted), or the
+    one-line reason it was ``rejected``."""
     import json
 
     if cache is None:
         return
     cache.mkdir(parents=True, exist_ok=True)
-    if "entries" in verdict:
-        verdict["entries"] = [_entry_to_json(e) for e in verdict["entries"]]  # type: ignore[attr-defined]
-    data = {"key": key, "archive": digest, **verdict}
+    data: dict = {"key": key, "archive": digest}
+    if rejected is not None:
+        data["rejected"] = rejected
+    else:
+        data["tensors"] = tensors
+        data["entries"] = [_entry_to_json(e) for e in entries or []]
     tmp = cache / f"{digest}.json.partial"
     tmp.write_text(json.dumps(data, indent=1) + "\n")
     tmp.replace(cache / f"{digest}.json")
 
 
 def _remembered(exc: BaseException) -> bool:
-    """Whether a rejection is cached: every verdict on the archive is, but not a failure of
-    the builder's host (OSError, MemoryError), nor an ``agent`` rejection, which depends on
-    the agents installed where the board is built and needs no episode to check again."""
-    if isinstance(exc, OSError | MemoryError):
+    """Whether a rejection is cached: every verdict on the archive is (a ``time budget`` one
+    too: ``--no-cache`` retries it), but not a failure of the builder's host (OSError,
+    MemoryError, a simulator that does not import), nor an ``agent`` rejection, which depends
+    on the agents installed where the board is built and needs no episode to check again."""
+    if isinstance(exc, OSError | MemoryError | ImportError):
         return False
     return not (isinstance(exc, SubmissionError) and str(exc).startswith("agent:"))
 

@@ -399,3 +399,19 @@ def test_a_copy_is_rejected_without_an_env_step_on_its_first_build(archive, tmp_
     assert (steps[0], measured) == (0, [])
     assert [r.split(":")[0] for r in rejected] == ["a-copy.zip", "b-resaved.zip"]
     assert json.loads(record.read_text())["tensors"] == old["tensors"]
+
+
+@pytest.mark.parametrize(
+    ("exc", "kept"),
+    [
+        (SubmissionError("re-evaluation: seed 0 claims 2000.00"), True),
+        (SubmissionError("time budget: seed 0 on bipedbench/Walker2d-mujoco-v2: …"), True),
+        (RuntimeError("the verifier met a bug"), True),
+        (SubmissionError("agent: unknown agent 'mine'"), False),
+        (OSError("disk full"), False),
+        (MemoryError(), False),
+        (ModuleNotFoundError("No module named 'pybullet'"), False),
+    ],
+)
+def test_a_rejection_is_remembered_unless_it_depends_on_the_builder(exc, kept):
+    assert build_module._remembered(exc) is kept
