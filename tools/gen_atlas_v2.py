@@ -14,8 +14,9 @@ and the end point of every ``HingeJoint``), whose inertial is the exact combinat
 solids' ``Physics`` (the 1 g, 1 kg m² placeholders included) and whose geoms are their
 bounding objects. Webots' cylinders lie along their local y axis, the description's along z:
 each gets a −90° turn about x. The six leg pitch joints keep the world's axis and range here
-(``atlas_v2.py`` turns them into the flexion-positive convention); every other hinge becomes a
-rigid attachment, listed in ``HELD_MOTORS`` with its motor's ``maxTorque``.
+(``atlas_v2.py`` turns them into the flexion-positive convention); every other hinge is written
+with ``_held``, which ``atlas_v2.py`` makes a servo held at 0 or a rigid attachment, and is
+listed in ``HELD_MOTORS`` with its motor's ``maxTorque``.
 """
 
 from __future__ import annotations
@@ -231,6 +232,11 @@ def generate(source: Path) -> str:
                     f"world_range={_tup(rng)}, damping={params['dampingConstant']!r}),"
                 )
             else:
+                rng = (motor["minPosition"], motor["maxPosition"])
+                lines.append(
+                    f"        joint=_held({motor['name']!r}, axis={_tup(axis)}, "
+                    f"world_range={_tup(rng)}, damping={params['dampingConstant']!r}),"
+                )
                 held.append(
                     f"    {motor['name']!r}: ({body.name!r}, {_tup(axis)}, {motor['maxTorque']!r}),"
                 )

@@ -184,6 +184,27 @@ class ServoLaw(_Law):
         self.last_torque = np.array(values, dtype=float)
 
 
+class HeldServoLaw(ServoLaw):
+    """A servo no action drives, holding its joint at 0 (``RobotDescription.held_servos``)."""
+
+    def __init__(
+        self, physics: mjcf.Physics, actuators: list[Actuator], robot: RobotDescription
+    ) -> None:
+        super().__init__(physics, actuators, robot)
+        self.target = np.zeros(len(actuators))
+
+    def start(self, action: np.ndarray) -> None:  # pragma: no cover - never given one
+        raise TypeError("a held servo takes no action")
+
+    def angles(self) -> np.ndarray:
+        return self.d.qpos[self.qpos].copy()
+
+
+def held_laws(physics: mjcf.Physics, robot: RobotDescription) -> list[_Law]:
+    """The law of ``robot``'s held servos (none: an empty list)."""
+    return [HeldServoLaw(physics, list(robot.held_servos), robot)] if robot.held_servos else []
+
+
 #: Actuator type → the law that drives it.
 LAWS: dict[type, type[_Law]] = {
     TorqueActuator: TorqueLaw,

@@ -38,7 +38,7 @@ if not os.environ.get("DISPLAY") and "MUJOCO_GL" not in os.environ:
 import mujoco
 from dm_control import mjcf
 
-from bipedbench.backends.mujoco_actuators import law_of, laws_for
+from bipedbench.backends.mujoco_actuators import ServoLaw, held_laws, law_of, laws_for
 from bipedbench.geometry import quat_to_rpy
 from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
 from bipedbench.robots.description import (
@@ -140,6 +140,8 @@ def build_mjcf(robot: RobotDescription) -> mjcf.RootElement:
             root.contact.add("exclude", body1=elements[name1], body2=elements[name2])
     for act in robot.actuators:
         law_of(act).add_to_model(root, robot, act)
+    for held in robot.held_servos:
+        ServoLaw.add_to_model(root, robot, held)
     return root
 
 
@@ -200,7 +202,10 @@ class MujocoBackend:
         self._qvel_idx = np.array([self._model.jnt_dofadr[j] for j in joints])
         # One control law per actuator kind (mujoco_actuators.LAWS)
         self._laws = laws_for(self.physics, robot)
-        self._per_physics_step = any(law.per_physics_step for _, law in self._laws)
+        self._held = held_laws(self.physics, robot)
+        self._per_physics_step = bool(self._held) or any(
+            law.per_physics_step for _, law in self._laws
+        )
         # geom id → 0 (right foot), 1 (left foot), -1 (elsewhere); floor id.
         self._floor = m.name2id(FLOOR, "geom")
         feet = [m.name2id(f, "body") for f in robot.feet]
@@ -224,7 +229,7 @@ class MujocoBackend:
 
     def reset(self, joint_pos: np.ndarray) -> BipedState:
         self._push = None
-        for _, law in self._laws:
+        for law in [law for _, law in self._laws] + self._held:
             law.restore(np.zeros(len(law.actuators)))
         mujoco.mj_resetData(self._model, self._data)
         self._diverged = False
@@ -270,13 +275,15 @@ class MujocoBackend:
         for k in range(self.robot.substeps):
             for _, law in self._laws:
                 law.before_physics_step()
+            for law in self._held:
+                law.before_physics_step()
             if k == 0 and push is not None:
                 d.xfrc_applied[self._torso, :3] = push / self.robot.physics_dt
             mujoco.mj_step1(m, d)  # the velocity-dependent terms of the new rotor speeds
             mujoco.mj_step2(m, d)
             if k == 0 and push is not None:
                 d.xfrc_applied[self._torso, :3] = 0.0
-        for _, law in self._laws:
+        for law in [law for _, law in self._laws] + self._held:
             law.after_control_step()  # what the solver applied over the last physics step
         mujoco.mj_step1(m, d)
         if d.time < time_before + self.robot.control_dt - 0.5 * self.robot.physics_dt:
@@ -361,6 +368,14 @@ class MujocoBackend:
     def link_poses(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         d = self._data
         return {n: (d.xpos[i].copy(), d.xquat[i].copy()) for n, i in self._body_ids.items()}
+
+    def held_servos(self) -> tuple[np.ndarray, np.ndarray]:
+        """(angles, |torques|) of ``robot.held_servos``' joints, rad and N m (the torques
+        over the last physics step); empty arrays for a robot without any."""
+        if not self._held:
+            return np.zeros(0), np.zeros(0)
+        (law,) = self._held
+        return law.angles(), np.abs(law.torque())
 
     def momentum(self) -> np.ndarray:
         # subtree_linvel from the velocities mj_step1 left (a derived field; the dynamics

@@ -123,6 +123,28 @@ class ServoLaw(_Law):
         return np.array([s[3] for s in self.p.getJointStates(self.body, self.joints)])
 
 
+class HeldServoLaw(ServoLaw):
+    """A servo no action drives, holding its joint at 0 (``RobotDescription.held_servos``)."""
+
+    def __init__(self, *args: Any) -> None:
+        super().__init__(*args)
+        self._target = np.zeros(len(self.joints))
+
+    def start(self, action: np.ndarray) -> None:  # pragma: no cover - never given one
+        raise TypeError("a held servo takes no action")
+
+    def angles(self) -> np.ndarray:
+        return self.joint_pos_vel()[0]
+
+
+def held_laws(p: Any, body: int, joint_index: dict[str, int], robot: RobotDescription) -> list:
+    """The law of ``robot``'s held servos (none: an empty list)."""
+    if not robot.held_servos:
+        return []
+    joints = [joint_index[s.joint] for s in robot.held_servos]
+    return [HeldServoLaw(p, body, joints, list(robot.held_servos), robot)]
+
+
 #: Actuator type → the law that drives it.
 LAWS: dict[type, type[_Law]] = {
     TorqueActuator: TorqueLaw,

@@ -53,7 +53,7 @@ from typing import Any, ClassVar
 import numpy as np
 import pybullet
 
-from bipedbench.backends.pybullet_actuators import laws_for
+from bipedbench.backends.pybullet_actuators import held_laws, laws_for
 from bipedbench.backends.pybullet_model import load_model
 from bipedbench.backends.pybullet_settings import SETTINGS
 from bipedbench.geometry import quat_multiply, quat_to_matrix, quat_to_rpy
@@ -136,6 +136,7 @@ class PyBulletBackend:
 
         # One control law per actuator kind (pybullet_actuators.LAWS)
         self._laws = laws_for(p, self._body, self._joints, robot)
+        self._held = held_laws(p, self._body, joint_index, robot)
         if config.internal_substeps and not all(
             law.holds_through_substeps for _, law in self._laws
         ):
@@ -188,6 +189,8 @@ class PyBulletBackend:
         # "roboschool": one stepSimulation of the robot's substeps, the command held through
         for _ in range(1 if self._settings.internal_substeps else self.robot.substeps):
             for _, law in self._laws:
+                law.before_physics_step()
+            for law in self._held:
                 law.before_physics_step()
             self._apply_push()
             if self._settings.cold_contacts:
@@ -319,6 +322,14 @@ class PyBulletBackend:
                 np.array(quat_multiply(quat, offset_quat)),
             )
         return out
+
+    def held_servos(self) -> tuple[np.ndarray, np.ndarray]:
+        """(angles, |torques|) of ``robot.held_servos``' joints, rad and N m (the torques
+        over the last physics step); empty arrays for a robot without any."""
+        if not self._held:
+            return np.zeros(0), np.zeros(0)
+        (law,) = self._held
+        return law.angles(), np.abs(law.torque())
 
     def momentum(self) -> np.ndarray:
         total = np.zeros(3)

@@ -95,6 +95,24 @@ OBS_NORM = tuple(
 )
 
 
+#: The held motors simulated as servos holding 0 (the rest are rigid):
+#: ``benchmarks/experiments/atlas_v2_held.py`` measured, with every held joint locked, the
+#: load each would carry. Under random actions and TD3's exploration the back pitch (206.8 N m)
+#: was over its torque on 25–39 % of the steps and the neck (5 N m, holding a 1 kg m²
+#: placeholder) on 70 %, so in Webots those two give way; the other eight stayed under their
+#: torques at every step (the boom keeps the loads in the sagittal plane).
+SERVO_HELD = ("BackMby", "NeckAy")
+
+
+def _held(
+    motor: str, axis: tuple[float, float, float], world_range: tuple[float, float], damping: float
+) -> Joint | None:
+    """A held motor's hinge (:data:`SERVO_HELD`; no hard stop), or ``None``: rigid."""
+    if motor not in SERVO_HELD:
+        return None
+    return Joint(name=motor, axis=axis, range=world_range, damping=damping, limited=False)
+
+
 def _pitch(
     name: str, axis: tuple[float, float, float], world_range: tuple[float, float], damping: float
 ) -> Joint:
@@ -169,6 +187,9 @@ BODIES: tuple[Body, ...] = (
         name="ltorso",
         parent="pelvis",
         pos=(-0.0125, 0.0, 0.0),
+        joint=_held(
+            "BackLbz", axis=(0.0, 0.0, 1.0), world_range=(-0.610865, 0.610865), damping=0.1
+        ),
         inertial=Inertial(
             1.921,
             (-0.01129251848, -3.152018e-06, 0.074644622592),
@@ -187,6 +208,7 @@ BODIES: tuple[Body, ...] = (
         name="mtorso",
         parent="ltorso",
         pos=(0.0, 0.0, 0.09),
+        joint=_held("BackMby", axis=(0.0, 1.0, 0.0), world_range=(-1.2, 1.28), damping=0.1),
         inertial=Inertial(
             0.551,
             (-0.008147845735, -0.013100680581, 0.030541869328),
@@ -221,6 +243,9 @@ BODIES: tuple[Body, ...] = (
         name="utorso",
         parent="mtorso",
         pos=(0.0, 0.0, 0.05),
+        joint=_held(
+            "BackUbx", axis=(1.0, 0.0, 0.0), world_range=(-0.790809, 0.790809), damping=0.1
+        ),
         inertial=Inertial(
             18.485,
             (0.019998918042, -0.000999945902, 0.210988585339),
@@ -253,12 +278,16 @@ BODIES: tuple[Body, ...] = (
         name="neck",
         parent="utorso",
         pos=(0.01, 0.0, 0.43),
+        joint=_held(
+            "NeckAy", axis=(0.0, 1.0, 0.0), world_range=(-0.610865238, 1.13446401), damping=0.1
+        ),
         inertial=Inertial(0.001, (0.0, 0.0, 0.0), (1.0, 1.0, 1.0, 0.0, 0.0, 0.0)),
     ),
     Body(  # l_uglut: LLegUhz + LUglut (1 placeholder)
         name="l_uglut",
         parent="pelvis",
         pos=(0.0, 0.089, 0.0),
+        joint=_held("LLegUhz", axis=(0.0, 0.0, 1.0), world_range=(-0.32, 1.14), damping=0.1),
         inertial=Inertial(
             0.5176,
             (0.005282394691, -0.003440659799, 0.003124411971),
@@ -290,6 +319,7 @@ BODIES: tuple[Body, ...] = (
         name="l_lglut",
         parent="l_uglut",
         pos=(0.0, 0.0, 0.0),
+        joint=_held("LLegMhx", axis=(1.0, 0.0, 0.0), world_range=(-0.47, 0.495), damping=0.1),
         inertial=Inertial(
             0.691,
             (0.013314803184, 0.017023727931, -0.031160040521),
@@ -393,6 +423,7 @@ BODIES: tuple[Body, ...] = (
         name="l_foot",
         parent="l_talus",
         pos=(0.0, 0.0, 0.0),
+        joint=_held("LLegLax", axis=(1.0, 0.0, 0.0), world_range=(-0.436, 0.436), damping=0.1),
         inertial=Inertial(
             1.635,
             (0.026983486239, 0.0, -0.066959021407),
@@ -418,6 +449,7 @@ BODIES: tuple[Body, ...] = (
         name="r_uglut",
         parent="pelvis",
         pos=(0.0, -0.089, 0.0),
+        joint=_held("RLegUhz", axis=(0.0, 0.0, 1.0), world_range=(-1.14, 0.32), damping=0.1),
         inertial=Inertial(
             0.5176,
             (0.005282394691, 0.003440659799, 0.003124411971),
@@ -449,6 +481,7 @@ BODIES: tuple[Body, ...] = (
         name="r_lglut",
         parent="r_uglut",
         pos=(0.0, 0.0, 0.0),
+        joint=_held("RLegMhx", axis=(1.0, 0.0, 0.0), world_range=(-0.495, 0.47), damping=0.1),
         inertial=Inertial(
             0.691,
             (0.013314803184, -0.017023727931, -0.031160040521),
@@ -552,6 +585,7 @@ BODIES: tuple[Body, ...] = (
         name="r_foot",
         parent="r_talus",
         pos=(0.0, 0.0, 0.0),
+        joint=_held("RLegLax", axis=(1.0, 0.0, 0.0), world_range=(-0.436, 0.436), damping=0.1),
         inertial=Inertial(
             1.635,
             (0.026983857451, -2.220382e-06, -0.066883242082),
@@ -599,6 +633,15 @@ ATLAS_V2 = RobotDescription(
     self_collision=False,
     planar_joint_names=("boom_x", "boom_z", "boom_pitch"),
     contact=CONTACT,
+    held_servos=tuple(
+        ServoActuator(
+            joint=motor,
+            max_torque=HELD_MOTORS[motor][2],
+            gain=WEBOTS_SERVO_GAIN,
+            max_velocity=WEBOTS_MAX_VELOCITY,
+        )
+        for motor in SERVO_HELD
+    ),
     source="atlas_change_foot.wbt (hzm2016/SAC-AWMP at cfac808, Webots R2019b)",
 )
 

@@ -265,6 +265,9 @@ class RobotDescription:
             in the x–z plane: g = (−g sin slope, 0, −g cos slope).
         sites: named points whose world positions the backends report.
         contact: the robot–floor contact model, or ``None`` for each simulator's default.
+        held_servos: servos on joints outside the six (no action drives them) that hold their
+            joint at 0 with at most their torque (Atlas-v2's back pitch and neck: the authors'
+            world sets them to 0 at reset and never commands them again).
         source: where the figures come from.
     """
 
@@ -283,6 +286,7 @@ class RobotDescription:
     slope: float = 0.0
     sites: tuple[Site, ...] = ()
     contact: SoftContact | None = None
+    held_servos: tuple[ServoActuator, ...] = ()
     source: str = ""
     _by_name: dict[str, Body] = field(init=False, repr=False, compare=False)
 
@@ -304,6 +308,9 @@ class RobotDescription:
             raise ValueError(f"{self.name}: one actuator per sagittal joint, in order")
         for foot in self.feet:
             self.body(foot)
+        held = [s.joint for s in self.held_servos]
+        if not set(held) <= joints - set(self.sagittal_joints) or len(set(held)) != len(held):
+            raise ValueError(f"{self.name}: held servos need distinct joints outside the six")
         site_names = [s.name for s in self.sites]
         if len(set(site_names)) != len(site_names):
             raise ValueError(f"{self.name}: duplicate site names in {site_names}")
@@ -630,6 +637,7 @@ def fuse_locked_bodies(robot: RobotDescription) -> FusedRobot:
             for site in robot.sites
         ),
         contact=robot.contact,
+        held_servos=robot.held_servos,
         source=robot.source,
     )
     return FusedRobot(

@@ -125,25 +125,56 @@ def test_the_pitch_inertias_carry_webots_placeholders(backend):
 
 
 def test_the_trunk_and_leg_links_carry_the_merged_placeholders():
-    """PyBullet's links are the rigid groups (the held motors' links fused into the trunk):
+    """PyBullet's links are the rigid groups (each locked motor's link fused with its parent):
     their pitch inertias about their centres of mass, read from the simulator."""
     sim = _backend("pybullet")
     try:
         p, body = sim.client, sim.body_id
         links = sim.link_indices
-        pitch = {}
-        for name in ("pelvis", "r_uleg", "r_lleg", "r_talus"):
+        pitch, mass = {}, {}
+        for name in ("pelvis", "mtorso", "neck", "r_uleg", "r_lleg", "r_talus"):
             info = p.getDynamicsInfo(body, links[name])
             rot = np.array(p.getMatrixFromQuaternion(info[4])).reshape(3, 3)
-            tensor = rot @ np.diag(info[2]) @ rot.T
-            pitch[name] = tensor[1, 1]
+            pitch[name] = (rot @ np.diag(info[2]) @ rot.T)[1, 1]
+            mass[name] = info[0]
     finally:
         sim.close()
-    # trunk: pelvis 0.0958 + ltorso, mtorso, utorso + 9 placeholders + hip links (about +9)
-    assert pitch["pelvis"] == pytest.approx(11.184, abs=1e-3)
+    # pelvis + ltorso + both hip yaw and roll links, 6 placeholders (+1 each about y)
+    assert mass["pelvis"] == pytest.approx(18.5921, abs=1e-4)
+    assert pitch["pelvis"] == pytest.approx(6.115, abs=1e-3)
+    # the back pitch servo's body: mtorso + utorso (BackUbx locked), 2 placeholders
+    assert mass["mtorso"] == pytest.approx(19.036, abs=1e-3)
+    assert pitch["mtorso"] == pytest.approx(3.118, abs=1e-3)
+    assert (mass["neck"], pitch["neck"]) == pytest.approx((0.001, 1.0))  # a placeholder alone
     assert pitch["r_uleg"] == pytest.approx(1.09, abs=1e-4)  # 0.09 + 1
     assert pitch["r_lleg"] == pytest.approx(1.076, abs=1e-4)  # 0.076 + 1
     assert pitch["r_talus"] == pytest.approx(2.0133, abs=1e-3)  # talus + foot + sensor + 2
+
+
+@pytest.mark.parametrize("backend", BACKEND_NAMES)
+def test_the_back_pitch_and_the_neck_are_servos_held_at_0(backend):
+    """Under TD3's exploration of the held pose the back pitch servo (206.843 N m) and the
+    neck's (5 N m, holding its 1 kg m² placeholder) saturate at exactly their torques and give
+    way; holding q = 0 they hold their joints still."""
+    env = BipedEnv("atlas", backend, "v2")
+    try:
+        env.reset(seed=0)
+        mid, half = ATLAS_V2.joint_range_scale()
+        hold = np.clip(-mid / half, -1, 1)
+        rng = np.random.default_rng(0)
+        torques, angles = [], []
+        for _ in range(300):
+            *_, terminated, _, _ = env.step(np.clip(hold + rng.normal(0.0, 0.2, 6), -1, 1))
+            angle, torque = env.backend.held_servos()
+            angles.append(angle)
+            torques.append(torque)
+            if terminated:
+                break
+    finally:
+        env.close()
+    peak = np.max(torques, axis=0)
+    np.testing.assert_allclose(peak, [206.843, 5.0], rtol=1e-6)
+    assert np.abs(np.array(angles)[:, 1]).max() > 0.01  # the neck gives way
 
 
 @pytest.mark.parametrize("backend", BACKEND_NAMES)
