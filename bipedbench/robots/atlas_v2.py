@@ -22,16 +22,26 @@ only set where the action maps (``setPosition(mid + half · a)``: a = 0 is hip 3
 knee 70°, ankle 0). The axes are flipped where needed for the description's convention
 (hip and knee flexion, ankle dorsiflexion positive), so the world's hip and ankle signs are
 the opposite of ours. The other ten motors (back, neck, hip yaw and roll, ankle roll) are set
-to 0 at reset and never commanded again: here they are rigid (``HELD_MOTORS`` lists them with
-their torques; ``benchmarks/experiments/atlas_v2_held.py`` measures what they would have to
-hold).
+to 0 at reset and never commanded again: the back pitch and the neck are servos holding 0
+with their torques (:data:`SERVO_HELD`), the other eight are rigid (``HELD_MOTORS`` lists all
+ten; ``benchmarks/experiments/atlas_v2_held.py`` measured which loads reach their torques).
 
 Actuation: v1's servos on the six pitch joints (``ServoActuator``: velocity
 10 · (target − q) capped at 12 rad/s, held with at most 260 / 220 / 220 N m). Contact:
 Webots' defaults, as the world sets none — Coulomb friction 1, bounce 0.5 above 0.01 m/s,
 soft contact ``softERP 0.2``, ``softCFM 0.001`` at the 4 ms step: a spring of
 ERP / (CFM · dt) = 5 × 10⁴ N/m and a damper of (1 − ERP) / CFM = 800 N s/m per contact point
-(:data:`CONTACT`; each backend's nearest equivalent, see its docstring).
+(:data:`CONTACT`; each backend's nearest equivalent, see its docstring). PyBullet takes the
+spring, the damper and the bounce per contact point, as ODE; MuJoCo has neither per-point
+springs nor restitution: it gets the stance's natural frequency and damping ratio, but hardly
+sags (measured by ``benchmarks/experiments/atlas_v2_contact.py``: at rest MuJoCo's soles sit
+0.0 mm into the floor, PyBullet's 2.2 mm; ODE's 8 stance points would give 1.6 mm).
+
+Where the simulators cannot do what Webots does: the boom is a planar constraint here (the
+authors' is a 20 m rod, so their pelvis rolls and yaws 1/20 rad per metre along its circle);
+Webots' solver ERP 0.8 / CFM 1e-7 has no counterpart (both simulators hold the joints in
+reduced coordinates, exactly); the touch sensor's repeat of the foot's bounding object, which
+in ODE adds contact points under each foot, is kept once.
 
 Task: v1's reset (q = 0, no noise), alive rule, electricity and joints-at-limit; the
 observation as the authors compute it (``WalkTaskConfig.observation = "webots"``): their
