@@ -42,6 +42,7 @@ from bipedbench.backends.mujoco_actuators import ServoLaw, held_laws, law_of, la
 from bipedbench.geometry import quat_to_rpy
 from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
 from bipedbench.robots.description import (
+    SIM_SETTINGS,
     Box,
     Capsule,
     Cylinder,
@@ -52,7 +53,8 @@ from bipedbench.robots.description import (
 
 FLOOR = "floor"
 #: Settings presets this backend accepts (both build the same model, see above).
-SETTINGS = ("bipedbench", "roboschool", "roboschool-mjcf", "webots", "webots-soft")
+#: Every preset builds the same MuJoCo model (the module docstring).
+SETTINGS = SIM_SETTINGS
 _STATE_SPEC = mujoco.mjtState.mjSTATE_INTEGRATION
 #: ODE's contact points under a robot standing on two flat feet: a box on a plane, 4 a foot
 #: (:func:`soft_contact_attributes`).

@@ -82,12 +82,13 @@ class _RunCommand(TyperCommand):
         pass
 
 
-def parse_agent_flags(args: list[str], agent: str) -> dict[str, str]:
+def parse_agent_flags(args: list[str], agent: str | type) -> dict[str, str]:
     """``--name VALUE`` / ``--name=VALUE`` pairs from the leftover arguments, checked against
-    agent ``agent``'s config fields (values are converted later, by field type)."""
+    the config fields of agent ``agent`` (its name, or its class once resolved; values are
+    converted later, by field type)."""
     from bipedbench.agents import get_agent
 
-    cls = get_agent(agent)
+    cls = get_agent(agent) if isinstance(agent, str) else agent
     fields = {f.name for f in dataclasses.fields(cls.config_class)}
     known = ", ".join(flag(f) for f in sorted(fields))
     out: dict[str, str] = {}
@@ -346,8 +347,9 @@ def _config_from_flags(ctx: typer.Context) -> RunConfig:
             p["backend"], p["robot"], None, version=p["env_version"], env_kwargs=kwargs
         )
     agent = p["agent"]
-    overrides = parse_agent_flags(list(ctx.args), agent)
-    agent_config = with_overrides(get_agent(agent).config_class(), overrides, f"agent {agent}")
+    agent_cls = get_agent(agent)  # resolved once, here
+    overrides = parse_agent_flags(list(ctx.args), agent_cls)
+    agent_config = with_overrides(agent_cls.config_class(), overrides, f"agent {agent}")
     train = TrainConfig(**{f.name: p[f.name] for f in dataclasses.fields(TrainConfig)})
     return RunConfig(
         agent,
@@ -385,22 +387,32 @@ def _print_done(launch: Any) -> None:
     )
 
 
-#: ``bipedbench run`` flags as run config fields (dotted paths, RunConfig.with_fields): how a
-#: run set's ``--run-args`` become config overrides. Other ``--name`` flags are the agent's.
-_RUN_FLAG_FIELDS = {
-    **{flag(f.name): f"train.{f.name}" for f in dataclasses.fields(TrainConfig)},
-    "--backend": "env.backend",
-    "--robot": "env.robot",
-    "--env": "env.env",
-    "--env-version": "env.version",
-    "--env-kwargs": "env.env_kwargs",
-    "--agent": "agent",
-    "--reward": "reward",
-    "--device": "device",
-    "--matmul-precision": "matmul_precision",
-    "--flush-denormal": "flush_denormal",
-}
-_BOOL_FIELDS = {"train.log_rerun", "train.tensorboard", "train.q_error", "flush_denormal"}
+def _env_flag(name: str) -> str:
+    """The ``run`` flag of an :class:`EnvConfig` field: ``--backend``, ``--robot``, ``--env``;
+    the others carry ``env-`` (``version`` → ``--env-version``)."""
+    return flag(name if name in ("backend", "robot", "env") or name.startswith("env_") else
+                f"env_{name}")  # fmt: skip
+
+
+def _run_flag_fields() -> dict[str, str]:
+    """``bipedbench run`` flags as run config fields (dotted paths, RunConfig.with_fields),
+    generated from the config dataclasses: how a run set's ``--run-args`` become config
+    overrides. Other ``--name`` flags are the agent's (``agent_config``)."""
+    out = {flag(f.name): f"train.{f.name}" for f in dataclasses.fields(TrainConfig)}
+    out |= {_env_flag(f.name): f"env.{f.name}" for f in dataclasses.fields(EnvConfig)}
+    nested = ("agent_config", "train", "env")
+    out |= {flag(f.name): f.name for f in dataclasses.fields(RunConfig) if f.name not in nested}
+    return out
+
+
+def _bool_fields() -> set[str]:
+    """The run config paths whose type is bool: ``--[no-]flag`` switches."""
+    paths = {f"train.{f.name}" for f in dataclasses.fields(TrainConfig) if f.type in (bool, "bool")}
+    return paths | {f.name for f in dataclasses.fields(RunConfig) if f.type in (bool, "bool")}
+
+
+_RUN_FLAG_FIELDS = _run_flag_fields()
+_BOOL_FIELDS = _bool_fields()
 
 
 def run_flag_overrides(args: list[str]) -> dict[str, Any]:

@@ -34,6 +34,17 @@ Quat = tuple[float, float, float, float]  # (w, x, y, z)
 
 IDENTITY_QUAT: Quat = (1.0, 0.0, 0.0, 0.0)
 
+#: The simulator settings presets every backend knows (``RobotModel.sim_settings`` names one;
+#: each backend's docstring says what each means to it; a test checks each backend's own
+#: table has exactly these).
+SIM_SETTINGS: tuple[str, ...] = (
+    "bipedbench",
+    "roboschool",
+    "roboschool-mjcf",
+    "webots",
+    "webots-soft",
+)
+
 #: Short names of the six sagittal joints, in the canonical order used by the
 #: observation, the action and every per-joint array of the state.
 SAGITTAL_JOINTS: tuple[str, ...] = ("rh", "rk", "ra", "lh", "lk", "la")

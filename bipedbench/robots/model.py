@@ -5,8 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+__all__ = ["ACTION_DIM", "SIM_SETTINGS", "RobotModel", "WalkTaskConfig"]
+
 from bipedbench.rewards.default import DefaultRewardParams
-from bipedbench.robots.description import RobotDescription
+from bipedbench.robots.description import SIM_SETTINGS, RobotDescription
 
 #: Six sagittal joints: the action and the joint part of the observation.
 ACTION_DIM = 6
@@ -67,16 +69,6 @@ class WalkTaskConfig:
             s not in (-1.0, 1.0) for s in self.joint_signs
         ):
             raise ValueError(f"joint_signs must be six values of ±1, got {self.joint_signs}")
-
-
-#: Simulator settings presets every backend knows (see each backend's docstring).
-SIM_SETTINGS: tuple[str, ...] = (
-    "bipedbench",
-    "roboschool",
-    "roboschool-mjcf",
-    "webots",
-    "webots-soft",
-)
 
 
 @dataclass(frozen=True)
