@@ -93,14 +93,14 @@ def reproduce_paper(
     robot: Annotated[
         RobotName,
         typer.Option(
-            help="Robot (Atlas' table runs on Atlas-v0, the version its pilot learned on; "
-            '--run-args "--env-version v1" for the Webots servos).'
+            help="Robot (Atlas' table runs on Atlas-v2, the paper's robot; "
+            '--run-args "--env-version v0" for round 4\'s PD Atlas).'
         ),
     ] = "walker2d",
     backend: Annotated[
         BackendName | None,
         typer.Option(
-            help="Simulator (default: the robot's table's, Walker2d pybullet, Atlas mujoco; "
+            help="Simulator (default: the robot's table's, pybullet for both; "
             "why: bipedbench/experiments/reproduce.py)."
         ),
     ] = None,

@@ -34,18 +34,17 @@ State = Literal["finished", "resume", "new"]
 
 #: The simulator ``reproduce paper`` runs each robot's table on. Walker2d: PyBullet, the
 #: paper's own (Roboschool's walker). Atlas (the paper's was Webots, which bipedbench does not
-#: have): MuJoCo — its Atlas env steps 2.4× faster than PyBullet's (8.7k against 3.6k steps/s,
-#: RESULTS "Atlas stability"), has no 100 rad/s joint-speed cap, and in the learnability pilot
-#: (TD3 + r^d, same seed and budget) it learned faster (benchmarks/results/atlas.md,
-#: "Atlas pilot").
-DEFAULT_BACKEND = {"walker2d": "pybullet", "atlas": "mujoco"}
+#: have): PyBullet — on Atlas-v2, the paper's robot, its contact is Webots' (a spring and a
+#: damper per contact point, the bounce), and in the v2 pilot (TD3 + r^d, 300k steps, seed 0,
+#: benchmarks/results/atlas.md, "Atlas pilot on Atlas-v2") it learned further (best 2423.8,
+#: against MuJoCo's 1426.4). (The v0 table ran on MuJoCo, where only v0 learned.)
+DEFAULT_BACKEND = {"walker2d": "pybullet", "atlas": "pybullet"}
 
 #: The env version of a robot's table where it is not the robot's latest (``--run-args
-#: "--env-version vN"`` overrides it). Atlas: v0, the PD robot, not v1, the authors' Webots
-#: servos: in the v0/v1 pilot (TD3 + r^d, 300k steps, benchmarks/results/atlas.md, "Atlas
-#: pilot: v0 against v1") v0 on MuJoCo learned to run forward and no v1 run learned to stand,
-#: so at 300k steps only v0 can tell the methods apart.
-TABLE_VERSION: dict[str, str] = {"atlas": "v0"}
+#: "--env-version vN"`` overrides it). None now: Atlas' table runs on its latest, v2, the
+#: paper's robot, which its pilot showed learning on both simulators (the v0 table of round 4
+#: ran ``--run-args "--env-version v0"``).
+TABLE_VERSION: dict[str, str] = {}
 
 
 def table_overrides(robot: str, overrides: Mapping[str, Any] | None) -> dict[str, Any]:

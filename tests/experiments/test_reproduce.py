@@ -243,13 +243,13 @@ def test_ray_sweep_finishes_every_run_after_a_worker_is_killed(tmp_path):
         assert steps == [150, 300, 450, 600, 750, 900]
 
 
-def test_the_atlas_table_runs_on_v0_unless_told():
+def test_the_atlas_table_runs_on_the_paper_s_robot_unless_told():
     from bipedbench.cli.train import run_flag_overrides
     from bipedbench.experiments.reproduce import table_overrides
 
-    assert table_overrides("atlas", {}) == {"env.version": "v0"}
-    assert table_overrides("atlas", run_flag_overrides(["--env-version", "v1"])) == {
-        "env.version": "v1"
+    assert table_overrides("atlas", {}) == {}, "Atlas' table: the latest version, v2"
+    assert table_overrides("atlas", run_flag_overrides(["--env-version", "v0"])) == {
+        "env.version": "v0"
     }
     assert table_overrides("walker2d", None) == {}, "Walker2d's table: the latest version"
 
@@ -259,8 +259,8 @@ def test_reproduce_paper_on_atlas_resumes_after_a_kill(tmp_path):
     unless told, resumed after a kill, reported (the paper's Atlas column as reference)."""
     from bipedbench.experiments.reproduce import DEFAULT_BACKEND
 
-    assert DEFAULT_BACKEND["atlas"] == "mujoco"
-    assert paper_specs(tmp_path, "atlas", "mujoco", [0])[0].steps == 1_000_000
+    assert DEFAULT_BACKEND["atlas"] == "pybullet"
+    assert paper_specs(tmp_path, "atlas", "pybullet", [0])[0].steps == 1_000_000
     root = tmp_path / "atlas"
     command = [
         sys.executable, "-m", "bipedbench.cli", "reproduce", "paper", "--robot", "atlas",
@@ -276,14 +276,14 @@ def test_reproduce_paper_on_atlas_resumes_after_a_kill(tmp_path):
     assert checkpoint.exists(), "the first run never checkpointed"
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    specs = paper_specs(root, "atlas", "mujoco", [0], ["td3_rd", "atd3_gait"], 600)
+    specs = paper_specs(root, "atlas", "pybullet", [0], ["td3_rd", "atd3_gait"], 600)
     assert run_state(specs[0]) == "resume"
     done = subprocess.run(command, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"resuming: {specs[0].run_dir}" in done.stdout
     assert all(run_state(s) == "finished" for s in specs)
     config = (specs[0].run_dir / "config.json").read_text()
-    assert '"gym_id": "bipedbench/Atlas-mujoco-v0"' in config, "the table's version"
+    assert '"gym_id": "bipedbench/Atlas-pybullet-v2"' in config, "the table's version"
     assert '"min_right_heel_strikes": 3' in config, "Atlas' walking thresholds are recorded"
     report = (root / "report" / "report.md").read_text()
-    assert "bipedbench/Atlas-mujoco-v0" in report and "| 3117.75 ± 337.90" in report
+    assert "bipedbench/Atlas-pybullet-v2" in report and "| 3117.75 ± 337.90" in report
