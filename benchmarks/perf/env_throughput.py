@@ -48,7 +48,7 @@ def time_raw_mujoco(robot: str, actions: np.ndarray) -> float:
     import mujoco
 
     backend = make_backend("mujoco", ROBOTS.get(robot).model("v0").description)
-    model, data = backend._model, backend._data
+    model, data = backend.physics.model.ptr, backend.physics.data.ptr
     substeps = backend.robot.substeps
     backend.reset(np.zeros(6))
     start = time.perf_counter()
@@ -64,7 +64,7 @@ def time_raw_pybullet(robot: str, actions: np.ndarray) -> float:
     import pybullet
 
     backend = make_backend("pybullet", ROBOTS.get(robot).model("v0").description)
-    p, body, joints = backend._p, backend._body, backend._joints
+    p, body, joints = backend.client, backend.body_id, backend.joint_indices
     scale = np.array(
         [getattr(a, "max_torque", getattr(a, "effort", 0.0)) for a in backend.robot.actuators]
     )
