@@ -104,10 +104,10 @@ class Backend(Protocol):
     """A simulator that runs one robot on a flat floor.
 
     The action given to :meth:`step` is already validated and clipped to [-1, 1] by
-    core; the backend turns it into torques with the robot's actuators (torque or PD).
-    ``settings`` names the simulator settings preset it was built with
-    (``bipedbench.robots.model.SIM_SETTINGS``: "bipedbench", "roboschool" or
-    "roboschool-mjcf").
+    core; the backend turns it into torques with the robot's actuators (torque, PD or servo,
+    one control-law unit per kind) and holds ``robot.held_servos`` at 0. ``settings`` names
+    the simulator settings preset it was built with
+    (``bipedbench.robots.description.SIM_SETTINGS``).
     """
 
     name: ClassVar[str]
