@@ -179,15 +179,19 @@ def generate(urdf: Path) -> str:
     return "\n".join(out)
 
 
-def main() -> None:
-    urdf = Path(sys.argv[1])
-    block = generate(urdf)
-    text = TARGET.read_text()
-    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
+def replace_block(target: Path, begin: str, end: str, block: str) -> None:
+    """Puts ``block`` (which begins with ``begin`` and ends with ``end``) in place of the
+    generated block between those markers in ``target`` (``gen_atlas_v2.py`` shares it)."""
+    text = target.read_text()
+    pattern = re.compile(re.escape(begin) + ".*?" + re.escape(end), re.S)
     if not pattern.search(text):
-        raise SystemExit(f"{TARGET}: no generated block to replace")
-    TARGET.write_text(pattern.sub(lambda _: block, text))
-    print(f"wrote {TARGET}")
+        raise SystemExit(f"{target}: no generated block to replace")
+    target.write_text(pattern.sub(lambda _: block, text))
+    print(f"wrote {target}")
+
+
+def main() -> None:
+    replace_block(TARGET, BEGIN, END, generate(Path(sys.argv[1])))
 
 
 if __name__ == "__main__":

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import math
-import re
 import sys
 from pathlib import Path
 
@@ -268,14 +267,11 @@ def generate(source: Path) -> str:
 
 
 def main() -> None:
+    sys.path.insert(0, str(ROOT / "tools"))
+    from gen_atlas import replace_block
+
     source = Path(sys.argv[1]) if len(sys.argv) > 1 else SOURCE
-    block = generate(source)
-    text = TARGET.read_text()
-    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
-    if not pattern.search(text):
-        raise SystemExit(f"{TARGET}: no generated block to replace")
-    TARGET.write_text(pattern.sub(lambda _: block, text))
-    print(f"wrote {TARGET}")
+    replace_block(TARGET, BEGIN, END, generate(source))
 
 
 if __name__ == "__main__":

@@ -205,6 +205,8 @@ class MujocoBackend:
         # One control law per actuator kind (mujoco_actuators.LAWS)
         self._laws = laws_for(self.physics, robot)
         self._held = held_laws(self.physics, robot)
+        # every unit, the action's and the held servos': what each physics step runs
+        self._every_law = (*(law for _, law in self._laws), *self._held)
         self._per_physics_step = bool(self._held) or any(
             law.per_physics_step for _, law in self._laws
         )
@@ -231,7 +233,7 @@ class MujocoBackend:
 
     def reset(self, joint_pos: np.ndarray) -> BipedState:
         self._push = None
-        for law in [law for _, law in self._laws] + self._held:
+        for law in self._every_law:
             law.restore(np.zeros(len(law.actuators)))
         mujoco.mj_resetData(self._model, self._data)
         self._diverged = False
@@ -275,9 +277,7 @@ class MujocoBackend:
         push = self._push
         self._push = None
         for k in range(self.robot.substeps):
-            for _, law in self._laws:
-                law.before_physics_step()
-            for law in self._held:
+            for law in self._every_law:
                 law.before_physics_step()
             if k == 0 and push is not None:
                 d.xfrc_applied[self._torso, :3] = push / self.robot.physics_dt
@@ -285,7 +285,7 @@ class MujocoBackend:
             mujoco.mj_step2(m, d)
             if k == 0 and push is not None:
                 d.xfrc_applied[self._torso, :3] = 0.0
-        for law in [law for _, law in self._laws] + self._held:
+        for law in self._every_law:
             law.after_control_step()  # what the solver applied over the last physics step
         mujoco.mj_step1(m, d)
         if d.time < time_before + self.robot.control_dt - 0.5 * self.robot.physics_dt:

@@ -58,9 +58,7 @@ from bipedbench.backends.pybullet_model import load_model
 from bipedbench.backends.pybullet_settings import SETTINGS
 from bipedbench.geometry import quat_multiply, quat_to_matrix, quat_to_rpy
 from bipedbench.interface import BipedState, BodyFigures, ModelFigures, Snapshot
-from bipedbench.robots.description import (
-    RobotDescription,
-)
+from bipedbench.robots.description import RobotDescription
 
 
 @dataclass(frozen=True)
@@ -137,6 +135,8 @@ class PyBulletBackend:
         # One control law per actuator kind (pybullet_actuators.LAWS)
         self._laws = laws_for(p, self._body, self._joints, robot)
         self._held = held_laws(p, self._body, joint_index, robot)
+        # every unit, the action's and the held servos': what each physics step commands
+        self._every_law = (*(law for _, law in self._laws), *self._held)
         if config.internal_substeps and not all(
             law.holds_through_substeps for _, law in self._laws
         ):
@@ -188,9 +188,7 @@ class PyBulletBackend:
             law.start(action if rows is None else action[rows])
         # "roboschool": one stepSimulation of the robot's substeps, the command held through
         for _ in range(1 if self._settings.internal_substeps else self.robot.substeps):
-            for _, law in self._laws:
-                law.before_physics_step()
-            for law in self._held:
+            for law in self._every_law:
                 law.before_physics_step()
             self._apply_push()
             if self._settings.cold_contacts:
