@@ -233,8 +233,9 @@ def measure(
     tensors against the declared actor on every table env, all before the first episode;
     then each seed measured on each table and its claims checked. ``archive_deadline``
     (``time.monotonic()``; default: :data:`ARCHIVE_TIME_BUDGET` from now) bounds them all."""
-    import gymnasium as gym
     import torch
+
+    from bipedbench.training.environment import make_pinned
 
     if archive_deadline is None:
         archive_deadline = time.monotonic() + ARCHIVE_TIME_BUDGET
@@ -246,7 +247,7 @@ def measure(
     try:
         for table_id, _version in checked.tables:
             try:
-                made[table_id] = gym.make(table_id, **kwargs)
+                made[table_id] = make_pinned(table_id, **kwargs)
             except (ValueError, TypeError) as exc:
                 if table_id == env["id"]:
                     raise fail("env", f"cannot make {table_id} with {kwargs}: {exc}") from None

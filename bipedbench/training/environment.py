@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -35,11 +37,19 @@ def resolve_version(env: EnvConfig) -> EnvConfig:
     return dataclasses.replace(env, version=ROBOTS.get(env.robot or "").latest)
 
 
+def make_pinned(name: str, **kwargs: Any) -> gym.Env:
+    """``gymnasium.make`` of an env id whose version was chosen on purpose (a run's recorded
+    env, a board table), without Gymnasium's notice that a newer version is registered."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", r".*is out of date\. You should consider upgrading")
+        return gym.make(name, **kwargs)
+
+
 def make_env(env: EnvConfig) -> gym.Env:
     """Creates the environment and checks it has 1-D bounded Box spaces."""
     name = gym_id(env)
     try:
-        made = gym.make(name, **env.env_kwargs)
+        made = make_pinned(name, **env.env_kwargs)
     except gym.error.Error as exc:
         raise ValueError(f"cannot create environment {name!r}: {exc}") from None
     except TypeError as exc:  # a kwarg the env does not take
