@@ -12,9 +12,9 @@ each trained with::
 
 Per run, measured here: the best policy on its own simulator and on MuJoCo (1 deterministic
 episode each: v2 resets without noise, so every deterministic episode is that one), its flight
-fraction and distance. Read from the run directory, as ``bipedbench report --similarity
---board-episodes 100`` and ``bipedbench robustness`` wrote them: the board return and walking
-board episodes (``board_return.json``), both similarity measures
+fraction, pelvis height and distance. Read from the run directory, as ``bipedbench report
+--similarity --board-episodes 100`` and ``bipedbench robustness`` wrote them: the board return
+and walking board episodes (``board_return.json``), both similarity measures
 (``analysis/gait_similarity.json``), the robustness score (``robustness/robustness.json``).
 """
 
@@ -103,14 +103,15 @@ def table(rows: dict[str, list[dict]]) -> str:
     lines = [
         "| method | seeds | highest test return (paper's statistic) | board return (100 episodes)"
         " | walking board episodes | episode length (of 1000) | both feet in the air "
-        "| distance | on MuJoCo | similarity: suite / authors' measure | robustness "
+        "| pelvis height (median; 0.93 m standing) | distance | on MuJoCo "
+        "| similarity: suite / authors' measure | robustness "
         "| hours of one core | paper (Webots, 1M steps, 5 seeds): return, similarity |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|",
     ]
     for method, runs in rows.items():
         paper = ", ".join(PAPER[method])
         if not runs:
-            lines.append(f"| {method} | 0 | not run | | | | | | | | | | {paper} |")
+            lines.append(f"| {method} | 0 | not run | | | | | | | | | | | {paper} |")
             continue
         best = [r["best"] for r in runs]
         boards = [r["board"][0] for r in runs if r["board"]]
@@ -122,6 +123,7 @@ def table(rows: dict[str, list[dict]]) -> str:
             _each(runs, _walking),
             _each(runs, lambda r: f"{r['own']['length']:.0f}"),
             _each(runs, lambda r: f"{r['gait']['flight']:.0%}"),
+            _each(runs, lambda r: f"{r['gait']['pelvis']:.2f} m"),
             _each(runs, lambda r: f"{r['gait']['distance']:.1f} m"),
             _each(runs, lambda r: f"{r['mujoco']['return']:.1f}"),
             _each(runs, _similarity),
