@@ -3,12 +3,12 @@ methods, from the committed run directories.
 
     python -m benchmarks.experiments.atlas_column_v2 --write
 
-Runs: TD3 + r^d is the v2 pilot's PyBullet pair (``benchmarks/runs/atlas-pilot-v2/``, the
-same config as ``--reward paper_rd``); the other rows are in ``benchmarks/runs/atlas-v2-column/``,
+Runs: TD3 + r^d's seeds 0 and 1 are the v2 pilot's PyBullet pair
+(``benchmarks/runs/atlas-pilot-v2/``); the others are in ``benchmarks/runs/atlas-v2-column/``,
 each trained with::
 
-    bipedbench run --robot atlas --env-version v2 --agent {td3,atd3,atd3_rnn} --reward paper \\
-        --steps 300000 --threads 1 --backend pybullet --seed {0,1} --out DIR
+    bipedbench run --robot atlas --env-version v2 --agent {td3,atd3,atd3_rnn} \\
+        --reward {paper_rd,paper} --steps 300000 --threads 1 --backend pybullet --seed S --out DIR
 
 Per run, measured here: the best policy on its own simulator and on MuJoCo (1 deterministic
 episode each: v2 resets without noise, so every deterministic episode is that one), its flight
@@ -38,12 +38,12 @@ PAPER = {
     "ATD3 + r^d + r̂^g": ("3664.69 ± 184.10", "0.46"),
     "ATD3_RNN + r^d + r̂^g": ("3851.21 ± 186.52", "0.66"),
 }
-#: Each method's runs: (glob under benchmarks/runs/).
+#: Each method's runs: globs under benchmarks/runs/ (TD3 + r^d's seeds 0 and 1 are the pilot's).
 METHODS = {
-    "TD3 + r^d": "atlas-pilot-v2/td3_rd-pybullet-s*",
-    "TD3 + r^d + r̂^g": "atlas-v2-column/td3_paper-pybullet-s*",
-    "ATD3 + r^d + r̂^g": "atlas-v2-column/atd3_paper-pybullet-s*",
-    "ATD3_RNN + r^d + r̂^g": "atlas-v2-column/atd3_rnn_paper-pybullet-s*",
+    "TD3 + r^d": ("atlas-pilot-v2/td3_rd-pybullet-s*", "atlas-v2-column/td3_rd-pybullet-s*"),
+    "TD3 + r^d + r̂^g": ("atlas-v2-column/td3_paper-pybullet-s*",),
+    "ATD3 + r^d + r̂^g": ("atlas-v2-column/atd3_paper-pybullet-s*",),
+    "ATD3_RNN + r^d + r̂^g": ("atlas-v2-column/atd3_rnn_paper-pybullet-s*",),
 }
 
 
@@ -73,12 +73,11 @@ def measure_run(run_dir: Path) -> dict:
 
 
 def measure() -> dict[str, list[dict]]:
-    return {
-        method: [
-            measure_run(p.parent) for p in sorted(RUNS.glob(f"{pattern}/best_policy.safetensors"))
-        ]
-        for method, pattern in METHODS.items()
-    }
+    out = {}
+    for method, patterns in METHODS.items():
+        runs = [measure_run(p.parent) for g in patterns for p in RUNS.glob(f"{g}/summary.json")]
+        out[method] = sorted(runs, key=lambda r: r["seed"])
+    return out
 
 
 def _spread(values: list[float]) -> str:
