@@ -31,19 +31,13 @@ from benchmarks.experiments.atlas_pilot_v2 import gait_of
 
 RESULT = Path(__file__).resolve().parents[1] / "results" / "atlas.md"
 START, END = "<!-- atlas_column_v2:start -->", "<!-- atlas_column_v2:end -->"
-#: The paper's Atlas column (Webots, 1M steps, 5 seeds): return mean ± SD, similarity.
-PAPER = {
-    "TD3 + r^d": ("3117.75 ± 337.90", "0.39"),
-    "TD3 + r^d + r̂^g": ("3417.88 ± 447.08", "0.54"),
-    "ATD3 + r^d + r̂^g": ("3664.69 ± 184.10", "0.46"),
-    "ATD3_RNN + r^d + r̂^g": ("3851.21 ± 186.52", "0.66"),
-}
-#: Each method's runs: globs under benchmarks/runs/ (TD3 + r^d's seeds 0 and 1 are the pilot's).
-METHODS = {
-    "TD3 + r^d": ("atlas-pilot-v2/td3_rd-pybullet-s*", "atlas-v2-column/td3_rd-pybullet-s*"),
-    "TD3 + r^d + r̂^g": ("atlas-v2-column/td3_paper-pybullet-s*",),
-    "ATD3 + r^d + r̂^g": ("atlas-v2-column/atd3_paper-pybullet-s*",),
-    "ATD3_RNN + r^d + r̂^g": ("atlas-v2-column/atd3_rnn_paper-pybullet-s*",),
+#: Each paper method's runs (``bipedbench.experiments.paper.METHODS``): globs under
+#: benchmarks/runs/ (TD3 + r^d's seeds 0 and 1 are the pilot's).
+RUN_GLOBS = {
+    "td3_rd": ("atlas-pilot-v2/td3_rd-pybullet-s*", "atlas-v2-column/td3_rd-pybullet-s*"),
+    "td3_gait": ("atlas-v2-column/td3_paper-pybullet-s*",),
+    "atd3_gait": ("atlas-v2-column/atd3_paper-pybullet-s*",),
+    "atd3_rnn_gait": ("atlas-v2-column/atd3_rnn_paper-pybullet-s*",),
 }
 
 
@@ -74,10 +68,18 @@ def measure_run(run_dir: Path) -> dict:
 
 def measure() -> dict[str, list[dict]]:
     out = {}
-    for method, patterns in METHODS.items():
+    for method, patterns in RUN_GLOBS.items():
         runs = [measure_run(p.parent) for g in patterns for p in RUNS.glob(f"{g}/summary.json")]
         out[method] = sorted(runs, key=lambda r: r["seed"])
     return out
+
+
+def _paper(method: str) -> str:
+    """The paper's Atlas figures for ``method``: return mean ± SD, similarity."""
+    from bipedbench.experiments.paper import REWARD_TABLE, SIMILARITY
+
+    mean, sd = REWARD_TABLE["atlas"][method]
+    return f"{mean:.2f} ± {sd:.2f}, {SIMILARITY['atlas'][method]:.2f}"
 
 
 def _spread(values: list[float]) -> str:
@@ -107,10 +109,12 @@ def table(rows: dict[str, list[dict]]) -> str:
         "| hours of one core | paper (Webots, 1M steps, 5 seeds): return, similarity |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---|",
     ]
+    from bipedbench.experiments.paper import METHODS
+
     for method, runs in rows.items():
-        paper = ", ".join(PAPER[method])
+        paper, label = _paper(method), METHODS[method].label
         if not runs:
-            lines.append(f"| {method} | 0 | not run | | | | | | | | | | | {paper} |")
+            lines.append(f"| {label} | 0 | not run | | | | | | | | | | | {paper} |")
             continue
         best = [r["best"] for r in runs]
         boards = [r["board"][0] for r in runs if r["board"]]
@@ -129,7 +133,7 @@ def table(rows: dict[str, list[dict]]) -> str:
             _each(runs, lambda r: "—" if r["robustness"] is None else f"{r['robustness']:.3f}"),
             _each(runs, lambda r: f"{r['hours']:.1f}"),
         ]
-        lines.append(f"| {method} | {len(runs)} ({seeds}) | " + " | ".join(cells) + f" | {paper} |")
+        lines.append(f"| {label} | {len(runs)} ({seeds}) | " + " | ".join(cells) + f" | {paper} |")
     return "\n".join(lines)
 
 
